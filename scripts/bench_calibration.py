@@ -1,6 +1,6 @@
 """Benchmark the calibration of each finger model on the shipped FEM sweeps (target: <= 30 s on 2 cores).
 
-    python scripts/bench_calibration.py --out outputs/bench_calibration.json
+python scripts/bench_calibration.py --out outputs/bench_calibration.json
 """
 
 from __future__ import annotations

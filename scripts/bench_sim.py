@@ -3,8 +3,8 @@
 Both models run side by side in one process, interleaved over several rounds, in the lifting
 scene at RS 30 mm holding a lifted ball at 60 kPa (the state a grasping policy spends its time
 in). The ball is the LiftingBall task's 50 mm foam ball: the FEM-calibrated fingers cannot carry
-the paper's 514 g steel ball against gravity. The median over rounds is reported, with the load average, and a check that the default
-timestep gives the same quasi-static tip deflection and grasp as half of it.
+the paper's 514 g steel ball against gravity. The median over rounds is reported, with the load
+average, and a check that the default timestep gives the same quasi-static tip deflection and grasp as half of it.
 
     python scripts/bench_sim.py --out outputs/bench_sim.json
 """
@@ -12,7 +12,6 @@ timestep gives the same quasi-static tip deflection and grasp as half of it.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
@@ -20,7 +19,6 @@ import time
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from softgrip_env import __version__
 from softgrip_env.geometry import GripperGeometry
@@ -28,7 +26,6 @@ from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_model
 from softgrip_env.mjcf.control import set_chamber_pressures, set_mount_lift, warning_counts
 from softgrip_env.mjcf.queries import GripperQueries
-
 
 BALL_DENSITY_KG_M3 = 100.0
 """The LiftingBall task's default 50 mm foam ball (softgrip_env.envs.lifting_ball)."""
@@ -78,9 +75,19 @@ def main() -> int:
     for _ in range(args.rounds):
         for fm, (m, d, _q) in models.items():
             samples[fm].append(args.steps / _time_steps(m, d, args.steps))
-    result = {"package_version": __version__, "mujoco_version": mujoco.__version__, "python": platform.python_version(),
-              "cpu_count": os.cpu_count(), "load_average_1_5_15": list(os.getloadavg()), "rounds": args.rounds,
-              "steps_per_round": args.steps, "scene": f"lifting_ball, RS 30 mm, 50 mm ball of {BALL_DENSITY_KG_M3:g} kg/m^3 lifted 30 mm and held at 60 kPa", "models": {}}
+    result = {
+        "package_version": __version__,
+        "mujoco_version": mujoco.__version__,
+        "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "load_average_1_5_15": list(os.getloadavg()),
+        "rounds": args.rounds,
+        "steps_per_round": args.steps,
+        "scene": (
+            f"lifting_ball, RS 30 mm, 50 mm ball of {BALL_DENSITY_KG_M3:g} kg/m^3 lifted 30 mm and held at 60 kPa"
+        ),
+        "models": {},
+    }
     for fm, (m, d, q) in models.items():
         sps = statistics.median(samples[fm])
         forces, pen = q.contact_forces_n(d)
@@ -99,8 +106,10 @@ def main() -> int:
             "warnings": warning_counts(d),
             "free_tip_dx_mm_at_default_and_half_timestep": {f"{p}_kpa": v for p, v in half.items()},
         }
-        print(f"{fm:5s} dt={dt * 1e3:.0f} ms  {sps:8.0f} steps/s  x{sps * dt:6.1f} real time  "
-              f"tip(20/60 kPa) {half[20][0]:.3f}/{half[60][0]:.3f} mm vs half-dt {half[20][1]:.3f}/{half[60][1]:.3f}")
+        print(
+            f"{fm:5s} dt={dt * 1e3:.0f} ms  {sps:8.0f} steps/s  x{sps * dt:6.1f} real time  "
+            f"tip(20/60 kPa) {half[20][0]:.3f}/{half[60][0]:.3f} mm vs half-dt {half[20][1]:.3f}/{half[60][1]:.3f}"
+        )
     result["default_timesteps_s"] = DEFAULT_TIMESTEP_S
     atomic_write_json(args.out, result)
     print(args.out)

@@ -1,6 +1,6 @@
 """Benchmark the 36-case static-ball study on the MuJoCo backend (target: <= 10 s on 2 cores).
 
-    python scripts/bench_study.py --out outputs/bench_study.json
+python scripts/bench_study.py --out outputs/bench_study.json
 """
 
 from __future__ import annotations
@@ -26,8 +26,12 @@ def main() -> int:
             r = run_static_ball_study(StaticBallStudyConfig(finger_model=fm), progress=False)
             walls.append(r.wall_time_s)
             onsets = r.onset_kpa
-        result["models"][fm] = {"cases": len(r.rows), "wall_s_median": statistics.median(walls), "wall_s_all": walls,
-                                "contact_onset_kpa": onsets}
+        result["models"][fm] = {
+            "cases": len(r.rows),
+            "wall_s_median": statistics.median(walls),
+            "wall_s_all": walls,
+            "contact_onset_kpa": onsets,
+        }
         print(f"{fm}: 36 cases in {statistics.median(walls):.2f} s (median of {args.repeats}); onset {onsets}")
     atomic_write_json(args.out, result)
     print(args.out)

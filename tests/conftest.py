@@ -24,18 +24,14 @@ _PROBE = (
     "    r.update_scene(d)\n"
     "    assert r.render().max() > 0, 'black frame'\n"
 )
-_HINT = (
-    "install libosmesa6 (MUJOCO_GL=osmesa) or libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri (MUJOCO_GL=egl)"
-)
+_HINT = "install libosmesa6 (MUJOCO_GL=osmesa) or libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri (MUJOCO_GL=egl)"
 
 
 def _probe(backend: str) -> str | None:
     env = dict(os.environ, MUJOCO_GL=backend)
     env.pop("PYOPENGL_PLATFORM", None)
     try:
-        proc = subprocess.run(
-            [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=120
-        )
+        proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=120)
     except subprocess.TimeoutExpired:
         return "probe timed out"
     if proc.returncode == 0:

@@ -39,9 +39,7 @@ def test_checked_in_xml_matches_a_fresh_build(finger_model, scene):
     for count in ("nbody", "njnt", "ngeom", "nsite", "nu", "ntendon", "nflex", "neq", "nmesh", "nv"):
         assert getattr(from_file, count) == getattr(fresh, count), count
     for name in _FIELDS:
-        np.testing.assert_allclose(
-            _field(from_file, name), _field(fresh, name), rtol=1e-5, atol=1e-8, err_msg=name
-        )
+        np.testing.assert_allclose(_field(from_file, name), _field(fresh, name), rtol=1e-5, atol=1e-8, err_msg=name)
 
 
 @pytest.mark.parametrize("finger_model", FINGER_MODELS)

@@ -53,9 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm)")
     parser.add_argument("--pressure-kpa", type=float, default=60.0, help="final chamber pressure (kPa)")
     parser.add_argument("--duration-s", type=float, default=2.0, help="clip length (s)")
-    parser.add_argument(
-        "--out", type=Path, default=Path("outputs/render/closing.mp4"), help="MP4 or GIF path"
-    )
+    parser.add_argument("--out", type=Path, default=Path("outputs/render/closing.mp4"), help="MP4 or GIF path")
 
 
 def run_from_args(args: argparse.Namespace) -> int:

@@ -288,9 +288,7 @@ class FingerGeometry:
         if s_range_m is not None:
             lo, hi = s_range_m
             if not 0.0 <= lo < hi <= self.length_m:
-                raise ValueError(
-                    f"s_range_m={s_range_m!r} is invalid: valid range is 0 <= lo < hi <= {self.length_m}"
-                )
+                raise ValueError(f"s_range_m={s_range_m!r} is invalid: valid range is 0 <= lo < hi <= {self.length_m}")
             s = np.unique(np.concatenate([lines[0], [lo, hi]]))
             lines[0] = s[(s >= lo - 1e-12) & (s <= hi + 1e-12)]
         if max_cell_m is not None:
@@ -299,12 +297,8 @@ class FingerGeometry:
                 _check_positive("max_cell_m", size)
                 lines[i] = refine_lines(lines[i], size)
         s, y, h = lines
-        sc, yc, hc = np.meshgrid(
-            0.5 * (s[1:] + s[:-1]), 0.5 * (y[1:] + y[:-1]), 0.5 * (h[1:] + h[:-1]), indexing="ij"
-        )
-        return FingerGrid(
-            geometry=self, s_lines_m=s, y_lines_m=y, h_lines_m=h, labels=self.classify(sc, yc, hc)
-        )
+        sc, yc, hc = np.meshgrid(0.5 * (s[1:] + s[:-1]), 0.5 * (y[1:] + y[:-1]), 0.5 * (h[1:] + h[:-1]), indexing="ij")
+        return FingerGrid(geometry=self, s_lines_m=s, y_lines_m=y, h_lines_m=h, labels=self.classify(sc, yc, hc))
 
     def solid_volume_m3(self) -> float:
         """Volume of silicone (m^3), exact for the box layout with the arched end."""
@@ -451,9 +445,7 @@ def ribbed_mesh(
     return _quads_to_mesh(grid, grid.boundary_quads(SOLID, (OUTSIDE, CAVITY)))
 
 
-def chamber_mesh(
-    geometry: FingerGeometry, *, max_cell_m: float | tuple[float, float, float] = DEFAULT_MESH_CELL_M
-):
+def chamber_mesh(geometry: FingerGeometry, *, max_cell_m: float | tuple[float, float, float] = DEFAULT_MESH_CELL_M):
     """The chamber's internal faces (where the pressure acts) as a triangle mesh (m).
 
     Normals point out of the silicone, into the chamber; the pressure load on a face is

@@ -63,11 +63,7 @@ class GripperGeometry:
             if f.name in ("finger", "n_fingers"):
                 continue
             _check_positive(f.name, getattr(self, f.name))
-        if not (
-            isinstance(self.n_fingers, int)
-            and not isinstance(self.n_fingers, bool)
-            and 2 <= self.n_fingers <= 8
-        ):
+        if not (isinstance(self.n_fingers, int) and not isinstance(self.n_fingers, bool) and 2 <= self.n_fingers <= 8):
             raise ValueError(f"n_fingers={self.n_fingers!r} is invalid: valid range is integers 2..8")
         if not self.radial_spacing_m > self.ball_radius_m:
             raise ValueError(
@@ -92,10 +88,7 @@ class GripperGeometry:
                 f"ball_center_depth_m={self.ball_center_depth_m} puts the ball into the mounting plate: valid "
                 f"range is ({self.ball_radius_m}, inf)"
             )
-        if (
-            not self.ball_center_depth_m + self.ball_radius_m + self.base_plate_thickness_m
-            < self.mount_height_m
-        ):
+        if not self.ball_center_depth_m + self.ball_radius_m + self.base_plate_thickness_m < self.mount_height_m:
             raise ValueError(
                 f"ball_center_depth_m={self.ball_center_depth_m} puts the base plate below the world floor: "
                 f"valid range is (0, {self.mount_height_m - self.ball_radius_m - self.base_plate_thickness_m:.6g})"
@@ -135,9 +128,7 @@ class GripperGeometry:
     def finger_root_m(self, i: int) -> np.ndarray:
         """World position of finger ``i``'s frame origin (root of the inner face) (m)."""
         a = self.finger_azimuths_rad[i]
-        return np.array(
-            [self.radial_spacing_m * math.cos(a), self.radial_spacing_m * math.sin(a), self.mount_height_m]
-        )
+        return np.array([self.radial_spacing_m * math.cos(a), self.radial_spacing_m * math.sin(a), self.mount_height_m])
 
     def finger_rotation(self, i: int) -> np.ndarray:
         """Rotation matrix from finger ``i``'s frame to the world frame (columns = finger axes)."""

@@ -1,0 +1,141 @@
+"""The finger under its own weight: a dead body-force load at zero chamber pressure.
+
+The pressure sweeps leave gravity out, as the paper's static analyses do. Hanging from the mounting
+plate, the finger is loaded along its length by its weight, and since its mass centroid lies
+outboard of the strain-limiting base, that load also bends it. This module solves the same half
+model for that load alone, so the fast MuJoCo fingers' zero-pressure droop can be checked against
+the FEM rather than against a beam formula.
+
+The body force ``rho g`` is a dead load (it does not follow the deformation), with nodal forces
+``f_a = integral rho g phi_a dV`` (N) from the element's own shape functions and Gauss rule, and
+the equilibrium ``f_int(u) = f_gravity`` is solved by Newton's method on the free dofs (the load is
+small: a few iterations).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from softgrip_env.fem.mesh import FingerMesh
+from softgrip_env.fem.model import FingerModel
+
+STANDARD_GRAVITY_M_S2 = 9.81
+
+
+def gravity_load(mesh: FingerMesh, density_kg_m3: float, gravity_m_s2: np.ndarray) -> np.ndarray:
+    """Consistent nodal body-force load on every dof of the half model, (n_dofs,) (N).
+
+    Args:
+        mesh: the half-model mesh.
+        density_kg_m3: mass density (kg/m^3), > 0.
+        gravity_m_s2: gravitational acceleration in the finger frame, (3,) (m/s^2).
+    """
+    if not density_kg_m3 > 0:
+        raise ValueError(f"density_kg_m3={density_kg_m3!r} is invalid: valid range is > 0")
+    g = np.asarray(gravity_m_s2, dtype=float).reshape(3)
+    from skfem import CellBasis
+
+    from softgrip_env.fem.mesh import INTORDER, _element_class
+
+    basis = CellBasis(mesh.skfem_mesh, _element_class(mesh.element)(), intorder=INTORDER)
+    # integral of phi_a over each element: the shape-function values times the Gauss weights
+    phi = np.stack([np.asarray(basis.basis[a][0]) for a in range(basis.Nbfun)], axis=-1)  # (nel, nq, nd)
+    w_e = np.einsum("eqa,eq->ea", phi, np.asarray(basis.dx))  # (nel, nd) (m^3)
+    f = np.zeros((mesh.n_nodes, 3))
+    np.add.at(f, mesh.element_nodes, density_kg_m3 * w_e[..., None] * g)
+    return f.reshape(-1)
+
+
+@dataclass(frozen=True)
+class SelfWeightResult:
+    """The hanging finger at zero pressure under its own weight.
+
+    Attributes:
+        tip_disp_m: displacement of the tip material point in the finger frame (x towards the
+            gripper axis, z along the finger away from the mount), (3,) (m).
+        max_disp_m: largest nodal displacement magnitude (m).
+        weight_n: weight of the full finger (both halves) (N).
+        newton_iterations: Newton iterations to converge (dimensionless count).
+        residual_ratio: final |R| / |f_gravity| on the free dofs (dimensionless).
+        n_dofs: dofs of the half model (dimensionless count).
+        wall_s: wall time of the solve (s).
+    """
+
+    tip_disp_m: np.ndarray
+    max_disp_m: float
+    weight_n: float
+    newton_iterations: int
+    residual_ratio: float
+    n_dofs: int
+    wall_s: float
+
+
+def solve_self_weight(
+    model: FingerModel,
+    *,
+    gravity_m_s2: np.ndarray | None = None,
+    density_kg_m3: float | None = None,
+    residual_rtol: float = 1e-8,
+    max_iterations: int = 10,
+    solver: str = "auto",
+) -> SelfWeightResult:
+    """Equilibrium of the finger under gravity alone (zero chamber pressure, no ball).
+
+    Args:
+        model: the finger problem (its contact law, if any, is ignored: the ball is far away).
+        gravity_m_s2: gravity in the finger frame, (3,) (m/s^2); default ``(0, 0, -9.81)``, the
+            finger hanging from the mount.
+        density_kg_m3: mass density (kg/m^3); default the material's.
+        residual_rtol: convergence on |R| / |f_gravity| (dimensionless).
+        max_iterations: Newton iteration cap (dimensionless count).
+        solver: linear solver backend (see :func:`softgrip_env.fem.linear_solvers.make_linear_solver`).
+
+    Raises:
+        RuntimeError: Newton did not converge, or an element inverted.
+    """
+    from softgrip_env.fem.linear_solvers import make_linear_solver
+
+    t0 = time.perf_counter()
+    g = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2]) if gravity_m_s2 is None else np.asarray(gravity_m_s2, float)
+    rho = model.material.density_kg_m3 if density_kg_m3 is None else density_kg_m3
+    mesh = model.mesh
+    f_full = gravity_load(mesh, rho, g)
+    f = f_full[model.free]
+    scale = float(np.linalg.norm(f))
+    # the half model carries half of the finger's weight (on the symmetry plane too)
+    weight_n = 2.0 * float(np.linalg.norm(f_full.reshape(-1, 3).sum(axis=0)))
+    linear = make_linear_solver(solver)
+    u = np.zeros(model.n_free)
+    contact = model.initial_contact_state()
+    ratio = float("inf")
+    iterations = 0
+    try:
+        for iterations in range(max_iterations + 1):
+            ev = model.evaluate(u, 0.0, contact, tangent=iterations < max_iterations)
+            if not ev.valid:
+                raise RuntimeError("self-weight solve: an element inverted")
+            r = ev.residual - f
+            ratio = float(np.linalg.norm(r) / scale)
+            if ratio <= residual_rtol:
+                break
+            if iterations == max_iterations:
+                raise RuntimeError(
+                    f"self-weight solve: no convergence in {max_iterations} iterations (|R|/|f| = {ratio:.3g})"
+                )
+            du = linear.solve(model.matrix(ev), -r, symmetric_upper=ev.symmetric)
+            u = u + du
+    finally:
+        linear.release()
+    un = model.nodal(u)
+    return SelfWeightResult(
+        tip_disp_m=un[mesh.tip_node].copy(),
+        max_disp_m=float(np.linalg.norm(un, axis=1).max()),
+        weight_n=weight_n,
+        newton_iterations=iterations,
+        residual_ratio=ratio,
+        n_dofs=mesh.n_dofs,
+        wall_s=time.perf_counter() - t0,
+    )

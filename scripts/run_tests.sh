@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The test suite from a fresh clone: set up with every extra the tests use, then run pytest.
-# Slow tests (default-mesh FEM, PPO, long statistics) are excluded; pass -m slow to run them.
+# The slow test (the default-vs-fine FEM mesh convergence, about 5 min) is excluded; pass -m slow to run it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup_env.sh fem,plot,dev
+bash scripts/setup_env.sh fem,plot,dev,rl
 export REQUIRE_RENDERING="${REQUIRE_RENDERING:-1}" MUJOCO_GL="${MUJOCO_GL:-osmesa}" MKL_NUM_THREADS="${MKL_NUM_THREADS:-2}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
 if [ "$#" -eq 0 ]; then set -- -m "not slow"; fi
 .venv/bin/python -m pytest -q "$@"

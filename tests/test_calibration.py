@@ -118,6 +118,5 @@ def test_fit_recovers_the_parameters_that_made_a_synthetic_chain_sweep_within_1_
     _recover("chain")
 
 
-@pytest.mark.slow
 def test_fit_recovers_the_parameters_that_made_a_synthetic_rod_sweep_within_1_percent():
     _recover("rod")

@@ -650,7 +650,6 @@ def test_gymnasium_env_checker_passes_for_the_rod_finger_model(env_id):
     assert [str(w.message) for w in caught] == []
 
 
-@pytest.mark.slow
 def test_scripted_policy_lifts_the_default_ball_with_rod_fingers_at_20_kpa_and_not_at_5_kpa():
     """The rod fingers lift the foam ball at 20 kPa and RS 30 mm (>= 20 mm for 1 s, no divergence) and
     leave it on the plate at 5 kPa, where the FEM's fingers do not reach it."""

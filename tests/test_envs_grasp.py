@@ -258,7 +258,6 @@ def test_scripted_policy_succeeds_on_at_least_80_percent_of_50_seeded_graspable_
     assert not any(r["sim_unstable"] for r in results)
 
 
-@pytest.mark.slow
 def test_scripted_policy_succeeds_on_at_least_80_percent_of_graspable_episodes_with_randomised_fingers():
     """As above with finger stiffness and actuation randomised within their stated bounds (the range is
     measured on each reset's fingers), on 30 graspable episodes: at least 24 lifted."""

@@ -13,7 +13,6 @@ import pytest
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "ppo_smoke.py"
 
 
-@pytest.mark.slow
 def test_ppo_trains_for_a_few_hundred_steps_on_lifting_ball_and_predicts_valid_actions():
     """256 environment steps of PPO (2 rollouts of 128) run without error and the trained policy's
     action lies in the action space. Not a learning test: 256 steps teach nothing. It runs in a

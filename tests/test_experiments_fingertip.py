@@ -121,7 +121,6 @@ def test_writing_leaves_no_temporary_files_and_replaces_old_outputs(coarse_study
     assert n_rows == 3 * len(other.initial_pressures_pa)
 
 
-@pytest.mark.slow  # about 1.5 s, most of it importing matplotlib
 def test_figures_5_to_7_are_written_as_png(tmp_path):
     """The three figures (width, deflection, stress against load) are PNG files named after the paper's
     figure numbers. Uses a two-pressure, three-load study to keep the drawing quick."""

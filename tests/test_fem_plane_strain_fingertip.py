@@ -230,7 +230,6 @@ def test_bad_pressure_or_load_raises_value_error_naming_it():
 # ----------------------------------------------------------------------- against the analytical model
 
 
-@pytest.mark.slow  # about 4 s: two pressures on the coarse mesh
 def test_fem_reproduces_the_paper_trend_that_initial_pressure_narrows_the_contact():
     """Independently of the paper's force balance, the FEM finger with 0.02 MPa initial pressure has a
     narrower contact and a smaller deflection than the unpressurised one at 0.1-0.4 N/mm."""
@@ -245,7 +244,6 @@ def test_fem_reproduces_the_paper_trend_that_initial_pressure_narrows_the_contac
     assert np.all(deflections[1] < deflections[0])
 
 
-@pytest.mark.slow  # about 6 s: the coarse and the default mesh at one pressure
 def test_contact_width_is_mesh_converged_to_a_few_percent():
     """Halving the element size (24 x 1 to 48 x 2 elements) changes the semi contact width at 0.2-0.5 N/mm
     by under 5 %: the default mesh is adequate for a 15 % comparison."""
@@ -268,7 +266,6 @@ def default_mesh_runs():
     }
 
 
-@pytest.mark.slow
 def test_analytic_contact_width_is_within_15_percent_of_fem_from_0_15_to_0_5_n_per_mm(default_mesh_runs):
     """Issue 7 acceptance, where it holds: for all four initial pressures and loads of 0.15-0.5 N/mm, the
     analytical semi contact width (paper balance, E = plane-strain modulus of the FEM wall) is within
@@ -283,7 +280,6 @@ def test_analytic_contact_width_is_within_15_percent_of_fem_from_0_15_to_0_5_n_p
         np.testing.assert_allclose(w_model, w_fem, rtol=0.15, err_msg=f"p1 = {p} Pa")
 
 
-@pytest.mark.slow
 def test_analytic_model_overestimates_contact_width_where_wall_bending_carries_the_load(default_mesh_runs):
     """Where they part: without initial pressure the membrane model has no stiffness at first contact
     (W ~ b^2), while the 2 mm wall (t/R = 0.2) resists flattening by bending, so at 0.02 N/mm the
@@ -359,7 +355,6 @@ def test_validation_outputs_have_the_documented_columns_and_round_trip(coarse_va
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([fv.CSV_NAME, fv.MANIFEST_NAME])
 
 
-@pytest.mark.slow  # about 1.5 s, most of it importing matplotlib
 def test_validation_figure_is_written_as_png(coarse_validation, tmp_path):
     """The comparison plot (widths and their difference against load) is a PNG file."""
     pytest.importorskip("matplotlib")

@@ -283,7 +283,6 @@ def test_fit_command_never_overwrites_an_existing_file(tmp_path):
     assert rc == 2 and target.read_text() == "keep"
 
 
-@pytest.mark.slow
 def test_fit_on_a_coarse_load_set_matches_the_analytic_curve_to_a_micrometre():
     """A fresh fit end to end (6 loads, 10 kPa) lands within 1 um of the analytic deflections,
     the accuracy calibration/fingertip_pad.md reports for the pads with initial pressure (under

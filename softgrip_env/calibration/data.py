@@ -20,26 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.sweep_format import REQUIRED_COLUMNS, SWEEP_COLUMNS
 
-REQUIRED_COLUMNS = ("pressure_kpa", "tip_dx_mm", "tip_dz_mm")
-"""The minimum a sweep must have."""
-
-FEM_COLUMNS = (
-    "case",
-    "spacing_mm",
-    "pressure_kpa",
-    "tip_dx_mm",
-    "tip_dy_mm",
-    "tip_dz_mm",
-    "avg_total_deformation_mm",
-    "max_total_deformation_mm",
-    "finger_vm_avg_kpa",
-    "finger_vm_max_kpa",
-    "contact_force_n",
-    "ball_stress_avg_kpa",
-    "ball_stress_max_kpa",
-    "in_contact",
-)
+FEM_COLUMNS = SWEEP_COLUMNS
 """Columns every FEM sweep written by this package carries, in this order (extras may follow)."""
 
 _UNIT = {"mm": units.MM, "kpa": units.KPA, "n": 1.0}

@@ -46,6 +46,7 @@ from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.io_utils import atomic_write_bytes, atomic_write_json, atomic_write_text
 from softgrip_env.materials import KE_575_U, Yeoh
+from softgrip_env.sweep_format import SWEEP_COLUMNS
 
 __all__ = [
     "CSV_COLUMNS",
@@ -57,21 +58,7 @@ __all__ = [
     "run_pressure_sweep",
 ]
 
-CSV_COLUMNS = (
-    "case",
-    "spacing_mm",
-    "pressure_kpa",
-    "tip_dx_mm",
-    "tip_dy_mm",
-    "tip_dz_mm",
-    "avg_total_deformation_mm",
-    "max_total_deformation_mm",
-    "finger_vm_avg_kpa",
-    "finger_vm_max_kpa",
-    "contact_force_n",
-    "ball_stress_avg_kpa",
-    "ball_stress_max_kpa",
-    "in_contact",
+CSV_COLUMNS = SWEEP_COLUMNS + (
     "contact_fx_n",
     "contact_fz_n",
     "avg_surface_deformation_mm",

@@ -1,0 +1,29 @@
+"""The sweep CSV columns that the FEM writes and the calibration reads.
+
+The format is the interface between :mod:`softgrip_env.fem` (which writes sweeps) and
+:mod:`softgrip_env.calibration` (which reads them, from the FEM or from a user's own data); it lives
+here, below both, so that neither imports the other. Documented in ``calibration/README.md``.
+"""
+
+from __future__ import annotations
+
+REQUIRED_COLUMNS = ("pressure_kpa", "tip_dx_mm", "tip_dz_mm")
+"""The minimum a sweep must have."""
+
+SWEEP_COLUMNS = (
+    "case",
+    "spacing_mm",
+    "pressure_kpa",
+    "tip_dx_mm",
+    "tip_dy_mm",
+    "tip_dz_mm",
+    "avg_total_deformation_mm",
+    "max_total_deformation_mm",
+    "finger_vm_avg_kpa",
+    "finger_vm_max_kpa",
+    "contact_force_n",
+    "ball_stress_avg_kpa",
+    "ball_stress_max_kpa",
+    "in_contact",
+)
+"""The agreed columns, in this order: every FEM sweep starts with them (extras may follow)."""

@@ -1,7 +1,7 @@
 """The shipped FEM sweeps (calibration/fem_sweeps) reproduce the results Jo & Ngu (2024) state.
 
 These tests read data files only (no FEM run). The expected values are the paper's stated
-results (see ../shared/seeds/pneumatic_gripper_parametric_study_jo_ngu_2024.md): first contact at
+results (Jo & Ngu, IAES International Journal of Robotics and Automation, 2024): first contact at
 20, 35 and 45 kPa with 5 kPa steps for RS 30, 35 and 40 mm; a maximum total deformation of
 21.418 mm at 60 kPa and RS 40 mm; an average total deformation linear in pressure and equal for
 all spacings up to 15 kPa; larger average deformation for larger spacing once in contact; higher

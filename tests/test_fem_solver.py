@@ -253,3 +253,21 @@ def test_invalid_sweep_configuration_raises_value_error_naming_the_parameter(kwa
 def test_default_pressures_are_the_papers_twelve_steps():
     """5 to 60 kPa in 5 kPa steps (Jo & Ngu 2024)."""
     assert sweep_mod.DEFAULT_PRESSURES_PA == tuple(p * units.KPA for p in range(5, 61, 5))
+
+
+def test_solver_and_thread_environment_variables_are_validated_under_their_own_names(monkeypatch):
+    """A bad SOFTGRIP_FEM_SOLVER or SOFTGRIP_FEM_THREADS is refused naming the variable; "auto" in
+    the variable means the automatic choice (it used to recurse without end)."""
+    from softgrip_env.fem.assembly import assembly_threads
+    from softgrip_env.fem.linear_solvers import LinearSolver, make_linear_solver
+
+    monkeypatch.setenv("SOFTGRIP_FEM_SOLVER", "auto")
+    assert isinstance(make_linear_solver(), LinearSolver)
+    monkeypatch.setenv("SOFTGRIP_FEM_SOLVER", "mumps")
+    with pytest.raises(ValueError, match="SOFTGRIP_FEM_SOLVER='mumps'"):
+        make_linear_solver()
+    monkeypatch.setenv("SOFTGRIP_FEM_THREADS", "0")
+    with pytest.raises(ValueError, match="SOFTGRIP_FEM_THREADS='0'"):
+        assembly_threads()
+    monkeypatch.setenv("SOFTGRIP_FEM_THREADS", "3")
+    assert assembly_threads() == 3

@@ -1,7 +1,7 @@
 """Analytical model of the fluid-filled semi-cylindrical fingertip of Subramaniam and Marappan (2014).
 
 Source: P. Subramaniam, R. Marappan, "Fluid Filled Hyper Elastic Robot Finger Model With and Without
-Initial Pressure for Object Manipulation", Section II (text in ``shared/seeds/`` of the project). The
+Initial Pressure for Object Manipulation", Section II. The
 paper numbers only two equations, (1) and (2); the others are cited here by the symbol they define, in
 the order they appear in Section II: [Delta-l], [phi], [OO1], [A1], [t1], [A-deform], [F_N], [Ft] and
 [balance].

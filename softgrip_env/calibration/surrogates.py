@@ -69,9 +69,14 @@ class StressSurrogates:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> StressSurrogates:
         coefficients = {q: tuple(float(v) for v in c) for q, c in data["coefficients"].items()}
-        for q in coefficients:
-            if q not in FEATURES or len(coefficients[q]) != len(FEATURES[q]):
-                raise ValueError(f"surrogate {q!r}: expected {len(FEATURES.get(q, ()))} coefficients")
+        for q, coef in coefficients.items():
+            if q not in FEATURES:
+                raise ValueError(f"surrogate quantity {q!r} is unknown: valid quantities are {list(FEATURES)}")
+            if len(coef) != len(FEATURES[q]):
+                raise ValueError(
+                    f"surrogate {q!r} has {len(coef)} coefficients: expected {len(FEATURES[q])}, one per feature "
+                    f"{FEATURES[q]}"
+                )
         return cls(coefficients=coefficients, fit_error=dict(data.get("fit_error", {})))
 
 
@@ -118,3 +123,18 @@ def default_surrogates(finger_model: str) -> StressSurrogates | None:
         return None
     data = json.loads((paths.fitted_dir() / name).read_text())
     return StressSurrogates.from_dict(data["surrogates"]) if "surrogates" in data else None
+
+
+def surrogates_for(actuation_file, finger_model: str) -> StressSurrogates | None:
+    """The stress surrogates that go with a run: those in ``actuation_file`` (a fitted JSON path) if
+    it has a ``"surrogates"`` object, else the finger model's default ones (they map pressure and
+    contact force to FEM stresses, so they do not depend on the fast model's parameters); None when
+    there are none."""
+    import json
+    from pathlib import Path
+
+    if actuation_file is not None:
+        data = json.loads(Path(actuation_file).read_text())
+        if isinstance(data, dict) and "surrogates" in data:
+            return StressSurrogates.from_dict(data["surrogates"])
+    return default_surrogates(finger_model)

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import os
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
 
-from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates, default_surrogates
+from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates, surrogates_for
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
 from softgrip_env.mjcf import names
@@ -50,12 +47,9 @@ class _StressEvaluator:
                 self._coef[j, _SURROGATE_FEATURES.index(feature)] = c
         self._x = np.empty((len(_SURROGATE_FEATURES), n_fingers))
 
-    def __call__(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> dict[str, np.ndarray]:
-        """Stresses (Pa) per finger for its chamber pressure (Pa) and contact force (N), clipped at zero."""
-        return dict(self.items(pressure_pa, force_n))
-
     def items(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> zip:
-        """``(quantity, stresses (Pa) per finger)`` pairs, as ``__call__`` without building the dict."""
+        """``(quantity, stresses (Pa) per finger)`` pairs for each finger's chamber pressure (Pa) and
+        contact force (N), the stresses clipped at zero."""
         x = self._x
         x[0] = pressure_pa
         x[2] = force_n
@@ -239,17 +233,6 @@ class StaticBallEnv(SoftGripEnv):
 
     def _cost_pressure(self) -> float:
         return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
-
-
-def surrogates_for(actuation_file: str | os.PathLike[str] | None, finger_model: str) -> StressSurrogates | None:
-    """The stress surrogates for the info: those in ``actuation_file`` if it has a ``"surrogates"``
-    object, else the finger model's default ones (they map pressure and contact force to FEM
-    stresses, so they do not depend on the fast model's parameters); None when there are none."""
-    if actuation_file is not None:
-        data = json.loads(Path(actuation_file).read_text())
-        if isinstance(data, dict) and "surrogates" in data:
-            return StressSurrogates.from_dict(data["surrogates"])
-    return default_surrogates(finger_model)
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "StaticBallEnv", "surrogates_for"]

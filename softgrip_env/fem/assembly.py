@@ -69,9 +69,13 @@ def assembly_threads() -> int:
         value = os.environ.get(name)
         if value:
             try:
-                return max(1, int(value))
+                n = int(value)
             except ValueError:
-                pass
+                n = 0
+            if n >= 1:
+                return n
+            if name == "SOFTGRIP_FEM_THREADS":  # OMP_NUM_THREADS may hold an OpenMP list ("2,1"): skip it
+                raise ValueError(f"{name}={value!r} is invalid: valid values are integers >= 1")
     return max(1, os.cpu_count() or 1)
 
 

@@ -30,7 +30,7 @@ sticking points keep it, and slipping points move it so that the trial traction 
 cone: ``x_a = x - (mu p_n / eps_t) g_T / |g_T|``.
 
 Choices: the contact pressure acts on the reference area (the usual simple penalty form); the
-default normal penalty is ``5 E0 / t_wall`` (with the identified silicone about 5e10 N/m^3, a
+default normal penalty is ``5 E0 / t_wall`` (with the identified silicone 3.5e10 N/m^3, a
 penetration of order 10 um at the contact pressures reached), and ``eps_t = eps_n``.
 """
 

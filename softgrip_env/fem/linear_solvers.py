@@ -80,16 +80,31 @@ class PardisoSolver(LinearSolver):
             self._solvers[mtype] = s
         return self._solvers[mtype]
 
+    def _same_pattern(self, mtype: int, a: sparse.csr_matrix) -> bool:
+        """Whether ``a`` has the sparsity pattern of the last symbolic analysis for ``mtype``."""
+        known = self._pattern.get(mtype)
+        if known is None:
+            return False
+        indptr, indices = known
+        if a.indptr is indptr and a.indices is indices:
+            return True
+        return (
+            a.indptr.shape == indptr.shape
+            and a.indices.shape == indices.shape
+            and np.array_equal(a.indptr, indptr)
+            and np.array_equal(a.indices, indices)
+        )
+
     def solve(self, matrix, rhs, *, symmetric_upper):
         mtype = -2 if symmetric_upper else 11
         s = self._solver(mtype)
         a = matrix if matrix.has_sorted_indices else matrix.sorted_indices()
-        key = (a.shape[0], a.nnz, hash(a.indptr.tobytes()), hash(a.indices.tobytes()))
         b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(-1, 1))
-        if self._pattern.get(mtype) != key:
+        if not self._same_pattern(mtype, a):
             s.set_phase(11)
             s._call_pardiso(a, b)
-            self._pattern[mtype] = key
+            # keep the pattern arrays alive: the model reuses them, so the next call is an identity check
+            self._pattern[mtype] = (a.indptr, a.indices)
         s.set_phase(23)  # numerical factorisation + solve (+ iterative refinement)
         x = s._call_pardiso(a, b)
         return x.ravel()
@@ -170,9 +185,11 @@ def make_linear_solver(backend: str = "auto") -> LinearSolver:
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r} is invalid: valid values are {BACKENDS}")
     if backend == "auto":
-        env = os.environ.get("SOFTGRIP_FEM_SOLVER")
-        if env:
-            return make_linear_solver(env)
+        env = os.environ.get("SOFTGRIP_FEM_SOLVER", "")
+        if env not in BACKENDS and env != "":
+            raise ValueError(f"SOFTGRIP_FEM_SOLVER={env!r} is invalid: valid values are {BACKENDS}")
+        if env not in ("", "auto"):
+            return _CLASSES[env]()
         for name in ("pardiso", "umfpack", "cvxopt"):
             try:
                 return _CLASSES[name]()

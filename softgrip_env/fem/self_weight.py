@@ -21,8 +21,7 @@ import numpy as np
 
 from softgrip_env.fem.mesh import FingerMesh
 from softgrip_env.fem.model import FingerModel
-
-STANDARD_GRAVITY_M_S2 = 9.81
+from softgrip_env.units import GRAVITY_M_S2
 
 
 def gravity_load(mesh: FingerMesh, density_kg_m3: float, gravity_m_s2: np.ndarray) -> np.ndarray:
@@ -55,7 +54,7 @@ class SelfWeightResult:
 
     Attributes:
         tip_disp_m: displacement of the tip material point in the finger frame (x towards the
-            gripper axis, z along the finger away from the mount), (3,) (m).
+            gripper axis, z up: the finger hangs along -z), (3,) (m).
         max_disp_m: largest nodal displacement magnitude (m).
         weight_n: weight of the full finger (both halves) (N).
         newton_iterations: Newton iterations to converge (dimensionless count).
@@ -85,7 +84,8 @@ def solve_self_weight(
     """Equilibrium of the finger under gravity alone (zero chamber pressure, no ball).
 
     Args:
-        model: the finger problem (its contact law, if any, is ignored: the ball is far away).
+        model: the finger problem; with a contact law the ball stays in place (it is far from the
+            hanging finger at zero pressure, so it exerts nothing).
         gravity_m_s2: gravity in the finger frame, (3,) (m/s^2); default ``(0, 0, -9.81)``, the
             finger hanging from the mount.
         density_kg_m3: mass density (kg/m^3); default the material's.
@@ -99,7 +99,7 @@ def solve_self_weight(
     from softgrip_env.fem.linear_solvers import make_linear_solver
 
     t0 = time.perf_counter()
-    g = np.array([0.0, 0.0, -STANDARD_GRAVITY_M_S2]) if gravity_m_s2 is None else np.asarray(gravity_m_s2, float)
+    g = np.array([0.0, 0.0, -GRAVITY_M_S2]) if gravity_m_s2 is None else np.asarray(gravity_m_s2, float)
     rho = model.material.density_kg_m3 if density_kg_m3 is None else density_kg_m3
     mesh = model.mesh
     f_full = gravity_load(mesh, rho, g)

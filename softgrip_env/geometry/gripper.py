@@ -91,7 +91,8 @@ class GripperGeometry:
         if not self.ball_center_depth_m + self.ball_radius_m + self.base_plate_thickness_m < self.mount_height_m:
             raise ValueError(
                 f"ball_center_depth_m={self.ball_center_depth_m} puts the base plate below the world floor: "
-                f"valid range is (0, {self.mount_height_m - self.ball_radius_m - self.base_plate_thickness_m:.6g})"
+                f"valid range is ({self.ball_radius_m}, "
+                f"{self.mount_height_m - self.ball_radius_m - self.base_plate_thickness_m:.6g})"
             )
 
     # ------------------------------------------------------------------ derived

@@ -110,7 +110,7 @@ class GripperQueries:
 
     # ------------------------------------------------------------------ surface points
     def _finger_segments(self, i: int) -> list[_Segment]:
-        from softgrip_env.mjcf.fingers import rod_cap_body, surface_samples
+        from softgrip_env.mjcf.fingers import surface_samples
 
         m = self.model
         bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
@@ -123,23 +123,21 @@ class GripperQueries:
                 segs.append(_Segment("body", b, -1, verts - origin))
         else:
             # rod points: 0 and 1 pinned to rodbase (s = -edge, 0), 2..n point bodies, n+1 on the cap
-            base = bid(f"finger{i}_rodbase")
+            base = bid(names.rod_base_body(i))
             n = self.n_segments
             depth = self._axis_depth(i)
             for k in range(n - 1):  # edge k spans s in [k, k+1] * edge, from point k+1 to k+2
-                a = base if k == 0 else bid(f"finger{i}_rod_{k + 1}")
-                b = bid(f"finger{i}_rod_{k + 2}")
+                a = base if k == 0 else bid(names.rod_vertex_body(i, k + 1))
+                b = bid(names.rod_vertex_body(i, k + 2))
                 a_rest = np.array([-depth, 0.0, -k * self.gripper.finger.length_m / n])
                 off = a_rest if k == 0 else np.zeros(3)
                 segs.append(_Segment("edge", a, b, samples[k] - a_rest, off))
-            cap = bid(rod_cap_body(i))
+            cap = bid(names.rod_cap_body(i))
             segs.append(_Segment("body", cap, -1, samples[-1] - self._rest_body_pos_in_finger(cap, i)))
         return segs
 
     def _axis_depth(self, i: int) -> float:
-        from softgrip_env.mjcf.fingers import rod_cap_body
-
-        cap = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, rod_cap_body(i))
+        cap = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.rod_cap_body(i))
         return -float(self._rest_body_pos_in_finger(cap, i)[0])
 
     def _rest_body_pos_in_finger(self, body_id: int, i: int) -> np.ndarray:
@@ -182,7 +180,7 @@ class GripperQueries:
             t = np.einsum("nji,nj->ni", Rf[fi], data.xpos[self._edge_b] - of[fi]) - pa_f
             phi = np.arctan2(t[:, 0], -t[:, 2])  # rotation about the finger's -y axis
             c, sn, z, o = np.cos(phi), np.sin(phi), np.zeros_like(phi), np.ones_like(phi)
-            rots.append(np.stack([c, z, sn, z, o, z, -sn, z, c], axis=1).reshape(-1, 3, 3))
+            rots.append(np.stack([c, z, -sn, z, o, z, sn, z, c], axis=1).reshape(-1, 3, 3))
             origins.append(pa_f)
         if len(self._body):
             fi = self._body_finger

@@ -7,7 +7,7 @@ Each sweep runs in its own Python process, so that its peak resident memory
 (``resource.getrusage``) is its own. The JSON (default ``outputs/bench_fem.json``) holds per
 sweep: total and set-up wall time, assembly and linear-solve time, dofs, Newton iterations and
 wall time per pressure, peak RSS and the linear solver backend; and the machine (cores, load
-average before and after, thread settings) and the targets of the FEM issue (free sweep
+average before and after, thread settings) and the speed targets (free sweep
 <= 180 s, each ball sweep <= 300 s on 2 cores).
 """
 

@@ -4,7 +4,7 @@
 
 Prints and writes (``outputs/fem_mesh_convergence.json`` and ``.md``) the tip displacement,
 maximum and average total deformation, maximum nodal von Mises stress, dofs and wall time per
-mesh level, and the change of each quantity relative to the finest mesh. The issue's criterion is
+mesh level, and the change of each quantity relative to the finest mesh. The convergence criterion is
 a tip displacement change below 2 % between the default and the fine mesh at 30 kPa.
 """
 

@@ -145,7 +145,7 @@ def test_higher_initial_pressure_inflates_more():
 
 @pytest.mark.parametrize("pressure_pa", PAPER_PRESSURES_PA)
 def test_zero_load_gives_zero_deflection_and_zero_contact_width(pressure_pa):
-    """Issue 7 acceptance: with no applied load the finger touches the plate at a point (b = 0, w = 0)."""
+    """With no applied load the finger touches the plate at a point (b = 0, w = 0)."""
     state = solve_loaded_state(FluidFinger(), initial_pressure_pa=pressure_pa, load_n_per_m=0.0)
     assert state.vertical_deflection_m == 0.0
     assert state.semi_contact_width_m == 0.0
@@ -171,7 +171,7 @@ def test_zero_deflection_reproduces_the_inflated_state(pressure_pa):
 @pytest.mark.parametrize("pressure_pa", PAPER_PRESSURES_PA)
 @pytest.mark.parametrize("force_balance", list(ForceBalance))
 def test_fluid_area_is_conserved_in_every_solved_loaded_state(pressure_pa, force_balance):
-    """Issue 7 acceptance: the incompressible fluid keeps its area. The loaded outline (flat contact,
+    """The incompressible fluid keeps its area. The loaded outline (flat contact,
     arc tangent to the plate at N through M) is integrated by Green's theorem, independently of
     [A-deform], and compared with the inflated outline: equal to 1e-9 relative. The arc must also
     end at the fixed wall end M = (R, 0) (to 1e-12 R)."""
@@ -256,7 +256,7 @@ def test_membrane_balance_puts_plate_and_cover_in_vertical_equilibrium(pressure_
 
 @pytest.mark.parametrize("load_n_per_m", LOADS_N_PER_M)
 def test_initial_pressure_reduces_contact_width_and_deflection_at_equal_load(load_n_per_m):
-    """Paper Figs. 5 and 6, issue 7 acceptance: at the same normal load, a higher initial pressure gives
+    """Paper Figs. 5 and 6: at the same normal load, a higher initial pressure gives
     a smaller semi contact width and a smaller vertical deflection (strictly, over 0..0.02 MPa)."""
     finger = FluidFinger()
     states = [solve_loaded_state(finger, initial_pressure_pa=p, load_n_per_m=load_n_per_m) for p in PAPER_PRESSURES_PA]
@@ -268,7 +268,7 @@ def test_initial_pressure_reduces_contact_width_and_deflection_at_equal_load(loa
 
 @pytest.mark.parametrize("load_n_per_m", (0.0, *LOADS_N_PER_M))
 def test_initial_pressure_raises_wall_stress_at_equal_load(load_n_per_m):
-    """Paper Fig. 7, issue 7 acceptance: at the same normal load the wall stress is higher for a higher
+    """Paper Fig. 7: at the same normal load the wall stress is higher for a higher
     initial pressure (strictly, over 0..0.02 MPa)."""
     finger = FluidFinger()
     stresses = [
@@ -279,7 +279,7 @@ def test_initial_pressure_raises_wall_stress_at_equal_load(load_n_per_m):
 
 
 def test_without_initial_pressure_wall_stress_grows_about_linearly_with_load():
-    """Paper Fig. 7, issue 7 acceptance: at zero initial pressure the stress grows about linearly with
+    """Paper Fig. 7: at zero initial pressure the stress grows about linearly with
     load. The power-law exponent fitted over 0.05-0.5 N/mm must lie in [0.75, 1.25]: "about linear" read
     from a plot, a window that rejects square-root growth (0.5, as a membrane reaction would give) and
     quadratic growth (2). The slope falls slowly because sigma = W2 R2 / (2 R t2) and R2 shrinks."""
@@ -369,7 +369,7 @@ def test_geometrically_similar_fingers_deform_similarly():
     ],
 )
 def test_bad_finger_parameters_raise_value_error_naming_them(kwargs, name):
-    """Issue 7 acceptance: zero, negative or too large (t >= R) thickness and other bad parameters raise
+    """Zero, negative or too large (t >= R) thickness and other bad parameters raise
     ValueError whose message names the parameter and gives its value."""
     with pytest.raises(ValueError, match=name) as info:
         FluidFinger(**kwargs)

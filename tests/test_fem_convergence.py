@@ -15,7 +15,7 @@ from softgrip_env.fem.sweep import SweepConfig, run_pressure_sweep
 
 @pytest.mark.slow
 def test_tip_displacement_at_30kpa_changes_less_than_2_percent_from_default_to_fine_mesh():
-    """FEM issue acceptance: the default mesh is converged in tip displacement: splitting every
+    """The default mesh is converged in tip displacement: splitting every
     interval (walls included) into at least two elements changes |tip| at 30 kPa by < 2 %."""
     tips = {}
     for level in ("default", "fine"):

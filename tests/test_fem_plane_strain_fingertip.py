@@ -267,7 +267,7 @@ def default_mesh_runs():
 
 
 def test_analytic_contact_width_is_within_15_percent_of_fem_from_0_15_to_0_5_n_per_mm(default_mesh_runs):
-    """Issue 7 acceptance, where it holds: for all four initial pressures and loads of 0.15-0.5 N/mm, the
+    """Where it holds: for all four initial pressures and loads of 0.15-0.5 N/mm, the
     analytical semi contact width (paper balance, E = plane-strain modulus of the FEM wall) is within
     15 % of the plane-strain FEM's (measured: from about 0.10-0.12 N/mm up; 0.15 N/mm leaves a margin).
     At the lightest loads it is not (next test)."""

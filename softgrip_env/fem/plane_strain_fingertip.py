@@ -1,7 +1,7 @@
 """Plane-strain FEM of the fluid-filled semi-cylindrical fingertip pressed on a rigid flat plate.
 
-An independent check of :mod:`softgrip_env.analytical.fluid_finger` (Subramaniam and Marappan 2014,
-issue 7 part 3): the same finger cross-section, but with a thick hyperelastic wall instead of a
+An independent check of :mod:`softgrip_env.analytical.fluid_finger` (Subramaniam and Marappan 2014):
+the same finger cross-section, but with a thick hyperelastic wall instead of a
 membrane, and with the statics left to the finite elements instead of the paper's force balance.
 SI units throughout (m, N, Pa); forces are per unit length of finger (N/m), as in the paper.
 

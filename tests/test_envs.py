@@ -47,10 +47,18 @@ def _fem_row(name: str, pressure_pa: float) -> dict[str, float]:
     return {key: float(values[k]) for key, values in sweep.columns.items()}
 
 
-def _pressure_action(pressure_pa: float, n: int = 3, lift: float | None = None) -> np.ndarray:
-    """The normalised action commanding ``pressure_pa`` on ``n`` fingers (and a mount command if given)."""
-    a = [2.0 * pressure_pa / 60e3 - 1.0] * n + ([] if lift is None else [lift])
+def _pressure_action(env: gym.Env, pressure_pa: float, lift: float | None = None) -> np.ndarray:
+    """``env``'s normalised action commanding ``pressure_pa`` on every finger (and a mount command if given)."""
+    u = env.unwrapped
+    n = u.action_structure["chamber_pressure"]
+    a = [2.0 * pressure_pa / u.max_pressure_pa - 1.0] * n + ([] if lift is None else [lift])
     return np.array(a, dtype=np.float32)
+
+
+@cache
+def _gravity_m_s2() -> float:
+    """Magnitude of the gravity in the tasks' compiled model (m/s^2)."""
+    return float(-gym.make("SoftGrip/LiftingBall-v0").unwrapped.model.opt.gravity[2])
 
 
 def _actions(env: gym.Env, n: int, seed: int = 0) -> np.ndarray:
@@ -144,6 +152,27 @@ def test_default_physics_step_divides_the_control_period_for_both_finger_models(
 def test_invalid_arguments_raise_value_error_naming_the_argument(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make("SoftGrip/StaticBall-v0", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"ctrl_dt_s": "0.02"}, "ctrl_dt_s='0.02' must be a number of seconds"),
+        ({"sim_dt_s": True}, "sim_dt_s=True must be a number of seconds"),
+        ({"width": 64.0}, r"width=64.0 must be an integer"),
+    ],
+)
+def test_wrongly_typed_arguments_raise_type_error_naming_the_argument(kwargs, match):
+    """As the base class documents: a wrong type is a TypeError, a wrong value a ValueError."""
+    with pytest.raises(TypeError, match=match):
+        gym.make("SoftGrip/StaticBall-v0", **kwargs)
+
+
+def test_lifting_arguments_out_of_range_name_their_range_and_unit():
+    with pytest.raises(ValueError, match=r"lift_speed_m_s=2.0 is invalid: valid range is \(0.0, 1.0\] m/s"):
+        gym.make("SoftGrip/LiftingBall-v0", lift_speed_m_s=2.0)
+    with pytest.raises(ValueError, match=r"target_force_n=-1.0 is invalid: valid range is \(0.0, 1000.0\] N"):
+        gym.make("SoftGrip/LiftingBall-v0", target_force_n=-1.0)
 
 
 def test_ball_density_is_validated_and_grasp_refuses_it():
@@ -242,10 +271,10 @@ def test_static_ball_grip_term_needs_all_three_fingers_and_saturates_inside_the_
     env = gym.make("SoftGrip/StaticBall-v0")
     env.reset(seed=0)
     for _ in range(50):
-        info = env.step(_pressure_action(5e3))[4]
+        info = env.step(_pressure_action(env, 5e3))[4]
     assert info["reward_grip"] == 0.0 and not info["finger_contact"].any()
     for _ in range(50):
-        info = env.step(_pressure_action(25e3))[4]
+        info = env.step(_pressure_action(env, 25e3))[4]
     assert 0.0 < info["reward_grip"] < 1.0 and info["finger_contact"].all()
     for _ in range(50):
         info = env.step(np.ones(3, dtype=np.float32))[4]
@@ -367,7 +396,7 @@ def test_static_ball_reports_deformation_when_asked_zero_at_reset_and_growing_as
     values = {}
     for p in (5e3, 10e3, 60e3):
         for _ in range(40):
-            info = env.step(_pressure_action(p))[4]
+            info = env.step(_pressure_action(env, p))[4]
         values[p] = (info["total_deformation_avg_m"], info["total_deformation_max_m"])
         assert info["finger_deformation_avg_m"].shape == (3,)
         assert 0.0 < values[p][0] < values[p][1]
@@ -473,6 +502,27 @@ def test_divergence_truncates_with_sim_unstable_and_a_finite_observation(env_id)
     assert not env.step(a)[3]
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_an_infinite_observation_value_truncates_with_sim_unstable_instead_of_being_clipped(env_id, monkeypatch):
+    """A contact force of +inf (its bound is 500 N) after the physics: the step reports the simulation
+    unstable and returns the last finite observation, rather than the force clipped to its bound."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    env.reset(seed=0)
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    before = env.step(a)[0]
+    after_physics = u._after_physics
+
+    def infinite_force(reset: bool) -> None:
+        after_physics(reset)
+        u._forces_n[0] = np.inf
+
+    monkeypatch.setattr(u, "_after_physics", infinite_force)
+    obs, reward, terminated, truncated, info = env.step(a)
+    assert truncated and not terminated and info["sim_unstable"] and reward == 0.0
+    assert np.array_equal(obs, before)
+
+
 # ---------------------------------------------------------------------------------------- vector envs
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_sync_vector_env_of_four_copies_steps(env_id):
@@ -509,7 +559,7 @@ def _settled_normal_forces_n(pressure_pa: float, **kwargs) -> tuple[np.ndarray, 
     env = gym.make("SoftGrip/LiftingBall-v0", **kwargs)
     env.reset(seed=0)
     for _ in range(50):
-        info = env.step(_pressure_action(pressure_pa, lift=0.0))[4]
+        info = env.step(_pressure_action(env, pressure_pa, lift=0.0))[4]
     return info["contact_force_n"], env
 
 
@@ -595,7 +645,7 @@ def _holding_capacity_n(pressure_pa: float) -> float:
 
 def _lift_ball_of_weight(pressure_pa: float, weight_n: float) -> bool:
     """Whether the scripted policy lifts a 50 mm ball of ``weight_n`` (N) at ``pressure_pa``."""
-    density = weight_n / (9.81 * BALL_VOLUME_M3)
+    density = weight_n / (_gravity_m_s2() * BALL_VOLUME_M3)
     env = gym.make("SoftGrip/LiftingBall-v0", ball_density_kg_m3=density)
     return run_episode(env, RampThenLift(env, pressure_pa), seed=0, stop_on_success=True)["success"]
 

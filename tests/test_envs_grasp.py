@@ -48,6 +48,22 @@ def test_drawn_objects_stay_in_the_documented_ranges_and_shapes_are_equally_like
         assert o.max_horizontal_radius_m <= 0.030 + 1e-12  # every footprint fits the 60 mm circle
 
 
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("offset_m", (math.nan, 0.0)),
+        ("offset_m", (0.0, math.inf)),
+        ("depth_offset_m", math.nan),
+        ("yaw_rad", -math.inf),
+    ],
+)
+def test_object_placement_must_be_finite(field, value):
+    """NaN or infinity in the placement would pass the env's fit and plate checks (comparisons with NaN
+    are false): the object itself refuses it, naming the field."""
+    with pytest.raises(ValueError, match=f"{field}=.* is invalid"):
+        _sphere(0.040, **{field: value})
+
+
 def test_object_mass_and_inertia_follow_the_solid_formulas():
     """50 mm steel sphere: 0.514 kg (as the paper's ball) and 2/5 m r^2; a cube's moments m a^2 / 6."""
     ball = ObjectSpec(shape="sphere", size_m=(0.05,) * 3, density_kg_m3=7850.0, friction=0.8)
@@ -98,7 +114,7 @@ def test_reset_writes_the_object_into_the_model_and_it_rests_on_the_plate(obj):
     m = env.unwrapped.model
     gid, bid = m.geom(names.BALL_GEOM).id, m.body(names.BALL).id
     assert m.geom_type[gid] == {"sphere": 2, "cylinder": 5, "box": 6}[obj.shape]
-    np.testing.assert_allclose(m.geom_size[gid], obj.geom_size)
+    np.testing.assert_allclose(m.geom_size[gid], obj.geom_size_m)
     assert m.body_mass[bid] == pytest.approx(obj.mass_kg) and info["object_mass_kg"] == obj.mass_kg
     plate_top_m = env.unwrapped.data.geom(names.BASE_PLATE).xpos[2] + GripperGeometry().base_plate_thickness_m / 2
     assert plate_top_m == pytest.approx(GripperGeometry().base_plate_top_m - obj.depth_offset_m, abs=1e-12)
@@ -112,7 +128,7 @@ def test_reset_writes_the_object_into_the_model_and_it_rests_on_the_plate(obj):
 
 def test_an_object_that_does_not_fit_between_the_open_fingers_is_refused():
     env = gym.make(GRASP)
-    with pytest.raises(ValueError, match="does not fit"):
+    with pytest.raises(ValueError, match=r"does not fit .* valid range is \(0, 0.033\] m"):
         env.reset(seed=0, options={"object": _sphere(0.068)})
     with pytest.raises(ValueError, match="radial_spacing_m=0.03 leaves"):
         gym.make(GRASP, radial_spacing_m=0.030)
@@ -172,6 +188,28 @@ def test_the_closed_fingers_stay_above_the_plate_and_a_plate_raised_into_them_is
         env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
 
 
+@pytest.mark.parametrize("finger_model", ["chain", "rod"])
+def test_randomised_fingers_stay_above_the_plate_within_the_reach_bound_measured_at_construction(finger_model):
+    """With the fingers randomised, construction bounds the closed fingers' reach over the factors' ranges
+    (a grid) and that bound sets the valid plate height; over 30 resets every randomised closure stays
+    within it (the bound includes a 10 um allowance for the factors between grid points), and the bound
+    lies above the plate at the paper's height."""
+    kwargs = {"randomize_actuation": True, "randomize_stiffness": finger_model == "chain"}
+    env = gym.make(GRASP, finger_model=finger_model, **kwargs).unwrapped
+    plate_depth_m = GripperGeometry().mount_height_m - GripperGeometry().base_plate_top_m
+    bound_m = env._max_reach_depth_m
+    assert env._reach_depth_m < bound_m < plate_depth_m
+    assert env._plate_margin_m == pytest.approx(plate_depth_m - bound_m, abs=1e-12)
+    reaches = []
+    for seed in range(30):
+        env.reset(seed=seed)
+        reaches.append(env._reach_depth_m)
+    assert max(reaches) < bound_m
+    raised = plate_depth_m - bound_m + 1e-4
+    with pytest.raises(ValueError, match="raises the base plate into the closing fingers"):
+        env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
+
+
 def test_graspable_range_excludes_a_sphere_that_the_closed_fingers_do_not_reach_and_it_is_not_lifted():
     """A 26 mm sphere (smaller than the distribution's) standing centred on the plate: the fingers closed
     freely at p_max do not touch it (overlap 0 for every finger), so it is outside the range, and the
@@ -221,7 +259,8 @@ def test_the_density_cap_keeps_the_heaviest_object_within_the_fems_friction_capa
     sweep = read_sweep(paths.sweeps_dir() / "ball_rs35.csv")
     fem_force_n = float(sweep.contact_force_n[np.argmax(sweep.pressure_pa)])
     assert grasp.DEFAULT_RADIAL_SPACING_M == sweep.spacing_m and sweep.pressure_pa.max() == 60e3
-    assert heaviest.mass_kg * 9.81 < 3 * dist.friction[0] * fem_force_n
+    gravity_m_s2 = -gym.make(GRASP).unwrapped.model.opt.gravity[2]
+    assert heaviest.mass_kg * gravity_m_s2 < 3 * dist.friction[0] * fem_force_n
 
 
 @pytest.mark.parametrize(

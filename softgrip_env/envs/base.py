@@ -23,7 +23,8 @@ Failures
 --------
 MuJoCo answers a diverged state (NaN, infinity or huge values in qpos, qvel or qacc) with a
 warning and a reset of ``MjData``. The step that sees a warning counter of
-``UNSTABLE_WARNINGS`` rise, or a non-finite observation, returns ``truncated=True`` with
+``UNSTABLE_WARNINGS`` rise, or a non-finite observation (checked before the observation is clipped
+to its bounds, so infinity is caught as well as NaN), returns ``truncated=True`` with
 ``info["sim_unstable"] = True``, zero reward and the last finite observation; it never raises.
 """
 
@@ -150,7 +151,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if camera not in names.CAMERAS:
             raise ValueError(f"camera={camera!r} is invalid: valid values are {names.CAMERAS}")
         for label, value, top in (("width", width, MAX_RENDER_SIZE_PX[0]), ("height", height, MAX_RENDER_SIZE_PX[1])):
-            if not isinstance(value, int) or isinstance(value, bool) or not 16 <= value <= top:
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise TypeError(f"{label}={value!r} must be an integer in 16..{top} (pixels)")
+            if not 16 <= value <= top:
                 raise ValueError(f"{label}={value!r} is invalid: valid range is integers 16..{top} (pixels)")
         self._ctrl_dt_s, self._sim_dt_s, self._n_substeps = _timing(ctrl_dt_s, sim_dt_s, finger_model)
 
@@ -396,9 +399,10 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._v_warn[self._fatal_warnings].any():
             return self._diverged()
         self._after_physics(reset=False)
-        obs = self._get_obs()
-        if not math.isfinite(obs.sum()):  # one reduction: NaN or inf anywhere makes the sum non-finite
+        obs = self._raw_obs()
+        if not math.isfinite(obs.sum()):  # one reduction, before clipping: NaN or inf anywhere makes it non-finite
             return self._diverged()
+        np.clip(obs, self._obs_low, self._obs_high, out=obs)
         info = self._get_info()
         reward = 0.0
         for key, weight, sign, fn in self._terms:
@@ -465,6 +469,12 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return float(self._v_qpos[self._slide_qpos]) if self.HAS_LIFT else 0.0
 
     def _get_obs(self) -> np.ndarray:
+        """The observation, clipped to the observation space's bounds."""
+        obs = self._raw_obs()
+        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
+
+    def _raw_obs(self) -> np.ndarray:
+        """The observation before clipping (a new array), so that a non-finite value can still be seen."""
         mount = self._v_xpos[self._mount_body]
         if self._obj_dof >= 0:  # free joint: its first three velocities are the world-frame linear velocity
             vel = self._v_qvel[self._obj_dof : self._obj_dof + 3]
@@ -472,7 +482,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 vel = vel - (0.0, 0.0, self._v_qvel[self._slide_dof])
         else:
             vel = (0.0, 0.0, 0.0)
-        obs = np.concatenate(
+        return np.concatenate(
             (
                 self._v_act[self._p_act_adr] * self._inv_max_pressure,
                 self._v_ten[self._bend_ids],
@@ -483,7 +493,6 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 (self._mount_height_m(), self._mount_target_m) if self.HAS_LIFT else (0.0,),
             )
         )
-        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()
@@ -516,7 +525,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._unstable_result()
 
     def _unstable_result(self):
-        info = dict(self._last_info)
+        # copies: the last step's info went to the caller, and its arrays must not be shared with this one
+        info = {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in self._last_info.items()}
         for key, *_ in self._terms:
             info[key] = 0.0
         info["sim_unstable"] = True
@@ -525,11 +535,18 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
 
 def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tuple[float, float, int]:
-    """Validate the control period and physics step (s); return them with the substep count."""
+    """Validate the control period and physics step (s); return them with the substep count.
+
+    Raises:
+        TypeError: a period that is not a number (a bool included).
+        ValueError: a period that is not finite or lies outside its valid range.
+    """
     for label, value in (("ctrl_dt_s", ctrl_dt_s), ("sim_dt_s", sim_dt_s)):
         if value is None and label == "sim_dt_s":
             continue
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise TypeError(f"{label}={value!r} must be a number of seconds")
+        if not math.isfinite(value):
             raise ValueError(f"{label}={value!r} is invalid: it must be a finite number of seconds")
     if not 0.0 < ctrl_dt_s <= 1.0:
         raise ValueError(f"ctrl_dt_s={ctrl_dt_s!r} is invalid: valid range is (0, 1] s")

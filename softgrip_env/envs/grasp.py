@@ -40,6 +40,15 @@ time constants, and the fingers' first mode is well damped."""
 _BLOCKED_CLOSURE_S = 1.0
 """Duration of the blocked closure at p_max that measures the grip's normal forces on the object (s):
 20 pressure time constants (14 at the slowest randomised time constant)."""
+_REACH_GRID_POINTS = 5
+"""Values per randomised finger factor (stiffness, moment gain; each over its range) at which the
+construction closes the fingers to bound their reach over the randomisation (dimensionless count).
+The reach is smooth in both factors, with its deepest point on a ridge inside the range (not at a
+corner) for the default chain fingers, where the 5 x 5 grid's deepest reach is 1 um short of a
+21 x 21 grid's; the default rod's reach grows with the gain, deepest at the range's end."""
+_REACH_GRID_ALLOWANCE_M = 1e-5
+"""Added to the grid's deepest reach for the factors between its points (m): ten times the 1 um by
+which a finer grid goes deeper."""
 _BLOCKING_ARMATURE = 1e3
 """Armature (kg, kg m^2) added to the object's six degrees of freedom during the blocked closure, so
 that the fingers cannot move it (the distribution's objects weigh at most 51 g; even a 1 kg object
@@ -55,8 +64,12 @@ class GraspEnv(LiftingBallEnv):
     object stands on the base plate at the height of the paper's lifting case (the plate's top
     71 mm below the mounting face: the 46 mm ball-centre depth plus the 50 mm ball's radius),
     lowered by up to 3 mm, as if an arm had brought the gripper over it; the base plate is
-    moved to carry each object. The freely closed fingers reach about 69 mm below the mounting
-    face at p_max, so they never push on the plate (checked at construction).
+    moved to carry each object. The freely closed fingers reach 68.7-69.0 mm below the mounting
+    face at p_max (chain or rod, nominal or randomised as below), so they never push on the
+    plate. This is checked at construction, on the nominal fingers and, when the fingers are
+    randomised, on a grid over the factors' ranges (the valid range of an object's
+    `depth_offset_m` follows from the deepest of these reaches), and again on each reset's
+    randomised fingers.
 
     ## Object distribution (at reset, all uniform and independent; `objects.ObjectDistribution`)
     | Quantity | Range | Unit |
@@ -222,14 +235,18 @@ class GraspEnv(LiftingBallEnv):
             "actuator_dynprm": m.actuator_dynprm.copy(),
         }
         self._scratch = mujoco.MjData(m)
-        self._closed_qpos = self._free_closure_qpos()
+        self._max_reach_depth_m = self._deepest_randomised_reach_m()
+        self._closed_qpos = self._free_closure_qpos()  # after the grid: the nominal fingers' pose
         self._reach_depth_m = self._closed_reach_depth_m()
+        self._max_reach_depth_m = max(self._max_reach_depth_m, self._reach_depth_m)
         nominal_plate_depth_m = self.gripper.mount_height_m - self.gripper.base_plate_top_m
-        self._plate_margin_m = nominal_plate_depth_m - self._reach_depth_m
+        self._plate_margin_m = nominal_plate_depth_m - self._max_reach_depth_m
         if self._plate_margin_m <= 0.0:
             raise ValueError(
-                f"the fingers closed at p_max reach {self._reach_depth_m / units.MM:.1f} mm below the mounting face, "
-                f"past the base plate ({nominal_plate_depth_m / units.MM:.1f} mm): they would push on the plate"
+                f"the fingers closed at p_max reach up to {self._max_reach_depth_m / units.MM:.2f} mm below the "
+                f"mounting face (over the finger randomisation, if any), past the base plate "
+                f"({nominal_plate_depth_m / units.MM:.2f} mm): they would push on the plate; the reach must stay "
+                f"below {nominal_plate_depth_m / units.MM:.2f} mm (choose other fingers or randomisation)"
             )
         self.object: ObjectSpec | None = None
         self._overlap_m = np.zeros(self.n_fingers)
@@ -287,9 +304,13 @@ class GraspEnv(LiftingBallEnv):
             obj = self.distribution.sample(self.np_random)
         elif not isinstance(obj, ObjectSpec):
             raise TypeError(f"options['object']={obj!r} must be an ObjectSpec")
-        if obj.max_horizontal_radius_m + math.hypot(*obj.offset_m) > self.gripper.radial_spacing_m - MIN_CLEARANCE_M:
+        footprint_m = obj.max_horizontal_radius_m + math.hypot(*obj.offset_m)
+        largest_m = self.gripper.radial_spacing_m - MIN_CLEARANCE_M
+        if footprint_m > largest_m:
             raise ValueError(
-                f"object {obj} does not fit between the open fingers at RS {self.gripper.radial_spacing_m} m"
+                f"object {obj} does not fit between the open fingers at RS {self.gripper.radial_spacing_m} m: its "
+                f"footprint reaches {footprint_m:.4g} m from the axis (largest radius plus offset); valid range is "
+                f"(0, {largest_m:.4g}] m ({MIN_CLEARANCE_M / units.MM:g} mm clearance to the fingers)"
             )
         if obj.depth_offset_m <= -self._plate_margin_m:
             raise ValueError(
@@ -307,6 +328,14 @@ class GraspEnv(LiftingBallEnv):
         self._place(d, obj)
         if fingers_changed:
             self._closed_qpos = self._free_closure_qpos()
+            self._reach_depth_m = self._closed_reach_depth_m()
+            plate_depth_m = self.gripper.mount_height_m - self._plate_top_m
+            if self._reach_depth_m >= plate_depth_m:  # the construction's grid bound was not a bound
+                raise RuntimeError(
+                    f"the randomised fingers closed at p_max reach {self._reach_depth_m / units.MM:.3f} mm below the "
+                    f"mounting face, past the base plate ({plate_depth_m / units.MM:.3f} mm); the bound measured at "
+                    f"construction was {self._max_reach_depth_m / units.MM:.3f} mm"
+                )
         self._overlap_m = self.free_closure_overlap_m()
         weight_n = obj.mass_kg * self.gravity_m_s2
         if self._overlap_m.mean() >= GRASPABLE_MIN_MEAN_OVERLAP_M:
@@ -343,22 +372,55 @@ class GraspEnv(LiftingBallEnv):
         """Draw the fingers' stiffness and actuation factors (if enabled); True when the model changed."""
         if not (self.randomize_stiffness or self.randomize_actuation):
             return False
-        m, nom, rng = self.model, self._nominal, self.np_random
+        rng = self.np_random
+        stiffness = rng.uniform(*STIFFNESS_SCALE_RANGE, size=self.n_fingers) if self.randomize_stiffness else None
+        if self.randomize_actuation:
+            gain = rng.uniform(*MOMENT_GAIN_SCALE_RANGE, size=self.n_fingers)
+            time_constant_factor = float(rng.uniform(*TIME_CONSTANT_SCALE_RANGE))
+        else:
+            gain, time_constant_factor = None, 1.0
+        self._set_finger_factors(stiffness, gain, time_constant_factor)
+        return True
+
+    def _set_finger_factors(
+        self, stiffness: np.ndarray | None, gain: np.ndarray | None, time_constant_factor: float = 1.0
+    ) -> None:
+        """Write the nominal finger fields times the given factors (dimensionless): per finger on the
+        bending stiffness (the damping by its square root) and on the moment gain, shared on the
+        pressure time constant; None leaves a field nominal."""
+        m, nom = self.model, self._nominal
         m.jnt_stiffness[:] = nom["jnt_stiffness"]
         m.dof_damping[:] = nom["dof_damping"]
         m.actuator_gainprm[:] = nom["actuator_gainprm"]
         m.actuator_dynprm[:] = nom["actuator_dynprm"]
-        if self.randomize_stiffness:
-            scale = rng.uniform(*STIFFNESS_SCALE_RANGE, size=self.n_fingers)
+        if stiffness is not None:
             for i, dofs in enumerate(self._hinge_dofs):
-                joints = m.dof_jntid[dofs]
-                m.jnt_stiffness[joints] *= scale[i]
-                m.dof_damping[dofs] *= math.sqrt(scale[i])
-        if self.randomize_actuation:
-            gain = rng.uniform(*MOMENT_GAIN_SCALE_RANGE, size=self.n_fingers)
-            m.actuator_gainprm[self._p_ids, 0:2] *= gain[:, None]
-            m.actuator_dynprm[self._p_ids, 0] *= rng.uniform(*TIME_CONSTANT_SCALE_RANGE)
-        return True
+                m.jnt_stiffness[m.dof_jntid[dofs]] *= stiffness[i]
+                m.dof_damping[dofs] *= math.sqrt(stiffness[i])
+        if gain is not None:
+            m.actuator_gainprm[self._p_ids, 0:2] *= np.asarray(gain)[:, None]
+        m.actuator_dynprm[self._p_ids, 0] *= time_constant_factor
+
+    def _deepest_randomised_reach_m(self) -> float:
+        """Deepest reach of the freely closed fingers below the mounting face over the randomisation
+        (m): the fingers closed at p_max on a ``_REACH_GRID_POINTS`` grid over each randomised
+        factor's range, plus ``_REACH_GRID_ALLOWANCE_M``; 0 without randomisation. The settled pose
+        does not depend on the time constant, which stays nominal. The model is left nominal."""
+        if not (self.randomize_stiffness or self.randomize_actuation):
+            return 0.0
+        n = self.n_fingers
+        stiffness = np.linspace(*STIFFNESS_SCALE_RANGE, _REACH_GRID_POINTS) if self.randomize_stiffness else [None]
+        gain = np.linspace(*MOMENT_GAIN_SCALE_RANGE, _REACH_GRID_POINTS) if self.randomize_actuation else [None]
+        deepest = 0.0
+        try:
+            for k in stiffness:
+                for g in gain:  # the fingers do not touch each other closing freely: all three get (k, g)
+                    self._set_finger_factors(None if k is None else np.full(n, k), None if g is None else np.full(n, g))
+                    self._closed_qpos = self._free_closure_qpos()
+                    deepest = max(deepest, self._closed_reach_depth_m())
+        finally:
+            self._set_finger_factors(None, None)
+        return deepest + _REACH_GRID_ALLOWANCE_M
 
     # ------------------------------------------------------------------ graspable range
     def _free_closure_qpos(self) -> np.ndarray:

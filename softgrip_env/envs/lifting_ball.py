@@ -177,25 +177,20 @@ class LiftingBallEnv(SoftGripEnv):
         ball_position_noise_m: float = DEFAULT_BALL_POSITION_NOISE_M,
         **kwargs: Any,
     ) -> None:
-        if (
-            isinstance(ball_density_kg_m3, bool)
-            or not isinstance(ball_density_kg_m3, int | float)
-            or not 1.0 <= ball_density_kg_m3 <= 25000.0
-        ):
+        _check_number("ball_density_kg_m3", ball_density_kg_m3, "kg/m^3")
+        if not 1.0 <= ball_density_kg_m3 <= 25000.0:
             raise ValueError(f"ball_density_kg_m3={ball_density_kg_m3!r} is invalid: valid range is [1, 25000] kg/m^3")
         self.ball_density_kg_m3 = float(ball_density_kg_m3)
         super().__init__(**kwargs)
-        checks = [("lift_speed_m_s", lift_speed_m_s, 0.0, 1.0)]
+        checks = [("lift_speed_m_s", lift_speed_m_s, 0.0, 1.0, "m/s")]
         if target_force_n is not None:
-            checks.append(("target_force_n", target_force_n, 0.0, 1000.0))
-        for label, value, lo, hi in checks:
-            if isinstance(value, bool) or not isinstance(value, int | float) or not lo < value <= hi:
-                raise ValueError(f"{label}={value!r} is invalid: valid range is ({lo}, {hi}]")
-        if (
-            isinstance(ball_position_noise_m, bool)
-            or not isinstance(ball_position_noise_m, int | float)
-            or not 0.0 <= ball_position_noise_m <= 0.005
-        ):
+            checks.append(("target_force_n", target_force_n, 0.0, 1000.0, "N"))
+        for label, value, lo, hi, unit in checks:
+            _check_number(label, value, unit)
+            if not lo < value <= hi:
+                raise ValueError(f"{label}={value!r} is invalid: valid range is ({lo}, {hi}] {unit}")
+        _check_number("ball_position_noise_m", ball_position_noise_m, "m")
+        if not 0.0 <= ball_position_noise_m <= 0.005:
             raise ValueError(f"ball_position_noise_m={ball_position_noise_m!r} is invalid: valid range is [0, 0.005] m")
         self.lift_speed_m_s = float(lift_speed_m_s)
         self._fixed_target_force_n = None if target_force_n is None else float(target_force_n)
@@ -284,3 +279,9 @@ class LiftingBallEnv(SoftGripEnv):
 
     def _cost_pressure(self) -> float:
         return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
+
+
+def _check_number(label: str, value: Any, unit: str) -> None:
+    """Raise TypeError unless ``value`` is an int or a float (a bool is not a number here)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"{label}={value!r} must be a number ({unit})")

@@ -63,7 +63,14 @@ class ObjectSpec:
         if self.shape == "cylinder" and size[0] != size[1]:
             raise ValueError(f"size_m={self.size_m!r} is invalid for a cylinder: x and y extents equal its diameter")
         object.__setattr__(self, "size_m", size)
-        object.__setattr__(self, "offset_m", tuple(float(v) for v in self.offset_m))
+        offset = tuple(float(v) for v in self.offset_m)
+        if len(offset) != 2 or not all(math.isfinite(v) for v in offset):
+            raise ValueError(f"offset_m={self.offset_m!r} is invalid: two finite horizontal offsets (x, y) in m")
+        object.__setattr__(self, "offset_m", offset)
+        for label, value, unit in (("depth_offset_m", self.depth_offset_m, "m"), ("yaw_rad", self.yaw_rad, "rad")):
+            if not math.isfinite(float(value)):
+                raise ValueError(f"{label}={value!r} is invalid: valid range is finite numbers ({unit})")
+            object.__setattr__(self, label, float(value))
         for label, value, lo, hi in (
             ("density_kg_m3", self.density_kg_m3, 1.0, 25000.0),
             ("friction", self.friction, 0.01, 5.0),
@@ -105,7 +112,7 @@ class ObjectSpec:
         return m / 12.0 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
 
     @property
-    def geom_size(self) -> np.ndarray:
+    def geom_size_m(self) -> np.ndarray:
         """MuJoCo ``geom_size`` (m): sphere (r, 0, 0), cylinder (r, h/2, 0), box half extents."""
         h = self.half_extents_m
         if self.shape == "sphere":
@@ -119,19 +126,6 @@ class ObjectSpec:
         """Radius of the sphere around the centre that contains the object (m)."""
         h = self.half_extents_m
         return float(h[0]) if self.shape == "sphere" else float(np.linalg.norm(h))
-
-    def horizontal_reach_m(self, azimuth_rad: float) -> float:
-        """Distance from the object's centre to its surface's farthest tangent plane in a horizontal
-        direction (the support function of its footprint) (m).
-
-        Args:
-            azimuth_rad: direction in the world's horizontal plane (rad), for the object as placed.
-        """
-        h = self.half_extents_m
-        if self.shape != "box":
-            return float(h[0])
-        phi = azimuth_rad - self.yaw_rad
-        return float(h[0] * abs(math.cos(phi)) + h[1] * abs(math.sin(phi)))
 
     @property
     def max_horizontal_radius_m(self) -> float:
@@ -247,7 +241,7 @@ def apply_object(model: mujoco.MjModel, geom_id: int, body_id: int, obj: ObjectS
     priority, so the caller sets theirs too.
     """
     model.geom_type[geom_id] = _GEOM_TYPES[obj.shape]
-    model.geom_size[geom_id] = obj.geom_size
+    model.geom_size[geom_id] = obj.geom_size_m
     model.geom_rbound[geom_id] = obj.bounding_radius_m
     model.geom_aabb[geom_id] = np.concatenate([np.zeros(3), obj.half_extents_m])
     model.geom_friction[geom_id, 0] = obj.friction

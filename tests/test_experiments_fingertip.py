@@ -67,8 +67,9 @@ def test_study_entries_are_the_model_solutions(coarse_study):
     assert coarse_study.wall_stress_pa[i, j] == pytest.approx(state.wall_stress_pa, rel=1e-12)
 
 
-def test_csv_has_the_issue_columns_and_round_trips_to_the_study_in_si(coarse_study, written):
-    """fingertip.csv has exactly the columns of issue 7, one row per (pressure, load), in MPa, N/mm and mm;
+def test_csv_has_the_documented_columns_and_round_trips_to_the_study_in_si(coarse_study, written):
+    """fingertip.csv has exactly the five documented columns (initial pressure, load, semi contact width,
+    vertical deflection, wall stress), one row per (pressure, load), in MPa, N/mm and mm;
     converted back to SI the values equal the study arrays to 1e-11 (12 significant digits written)."""
     out_dir, _ = written
     with open(out_dir / fingertip.CSV_NAME, newline="") as fh:
@@ -108,6 +109,21 @@ def test_manifest_records_config_version_commit_and_wall_time(coarse_study, writ
     assert manifest["package_version"] == softgrip_env.__version__
     assert manifest["git_commit"] is None or re.fullmatch(r"[0-9a-f]{40}", manifest["git_commit"])
     assert manifest["wall_time_s"] > 0.0
+
+
+def test_manifest_lists_exactly_the_files_written(written, tmp_path):
+    """Without plots the manifest lists the CSV and itself only, and they are the folder's files; with
+    plots it lists the three figures as well."""
+    out_dir, _ = written
+    manifest = json.loads((out_dir / fingertip.MANIFEST_NAME).read_text())
+    assert sorted(manifest["files"]) == sorted([fingertip.CSV_NAME, fingertip.MANIFEST_NAME])
+    assert sorted(manifest["files"]) == sorted(p.name for p in out_dir.iterdir())
+    pytest.importorskip("matplotlib")
+    small = run_fingertip_study(FingertipStudyConfig(initial_pressures_pa=(0.0,), n_loads=2))
+    write_fingertip_outputs(small, tmp_path, plots=True)
+    manifest = json.loads((tmp_path / fingertip.MANIFEST_NAME).read_text())
+    assert sorted(manifest["files"]) == sorted(p.name for p in tmp_path.iterdir())
+    assert set(fingertip.FIGURE_NAMES.values()) <= set(manifest["files"])
 
 
 def test_writing_leaves_no_temporary_files_and_replaces_old_outputs(coarse_study, tmp_path):

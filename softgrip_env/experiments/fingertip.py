@@ -21,15 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-import softgrip_env
 from softgrip_env.analytical.fluid_finger import (
     FluidFinger,
     FluidFingerSolveError,
     ForceBalance,
     solve_load_sweep,
 )
-from softgrip_env.experiments.manifest import source_commit
-from softgrip_env.io_utils import AtomicOutput, atomic_write_json, atomic_write_text
+from softgrip_env.experiments.manifest import write_manifest
+from softgrip_env.io_utils import AtomicOutput, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 PAPER_INITIAL_PRESSURES_PA = (0.0, 0.005 * MPA, 0.01 * MPA, 0.02 * MPA)
@@ -180,19 +179,6 @@ def _csv_text(study: FingertipStudy) -> str:
     return buffer.getvalue()
 
 
-def _manifest(study: FingertipStudy) -> dict:
-    return {
-        "study": "fingertip",
-        "reproduces": "Subramaniam & Marappan (2014), Figs. 5-7 (analytical curves)",
-        "config": dataclasses.asdict(study.config),
-        "config_units": "SI (m, Pa, N/m)",
-        "package_version": softgrip_env.__version__,
-        "git_commit": source_commit(),
-        "wall_time_s": study.wall_time_s,
-        "files": [CSV_NAME, *FIGURE_NAMES.values()],
-    }
-
-
 def plot_fingertip_figures(study: FingertipStudy, out_dir: str | os.PathLike) -> dict[str, Path]:
     """Draw the paper's Figs. 5-7 from a study: one PNG per quantity against load, a curve per pressure.
 
@@ -243,7 +229,8 @@ def write_fingertip_outputs(
     """Write ``fingertip.csv``, the Figs. 5-7 PNGs and ``manifest.json``, each atomically.
 
     The CSV has one row per (initial pressure, load) with the columns ``CSV_COLUMNS`` in MPa, N/mm
-    and mm. The manifest records the configuration (SI), package version, git commit and wall time.
+    and mm. The manifest (:func:`softgrip_env.experiments.manifest.write_manifest`) records the
+    configuration (SI), package version, git commit, wall time and the files this call wrote.
 
     Args:
         study: the computed study (SI arrays).
@@ -257,7 +244,15 @@ def write_fingertip_outputs(
     paths = {"csv": atomic_write_text(out_dir / CSV_NAME, _csv_text(study))}
     if plots:
         paths.update(plot_fingertip_figures(study, out_dir))
-    paths["manifest"] = atomic_write_json(out_dir / MANIFEST_NAME, _manifest(study))
+    files = [p.name for p in paths.values()] + [MANIFEST_NAME]
+    paths["manifest"] = write_manifest(
+        out_dir,
+        "fingertip",
+        study.config,
+        study.wall_time_s,
+        files,
+        reproduces="Subramaniam & Marappan (2014), Figs. 5-7 (analytical curves)",
+    )
     return paths
 
 

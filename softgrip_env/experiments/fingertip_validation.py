@@ -1,6 +1,6 @@
 """Analytical fingertip model against the plane-strain FEM: semi contact width, deflection, fluid pressure.
 
-Issue 7 part 3. For each initial pressure the FEM (:mod:`softgrip_env.fem.plane_strain_fingertip`) is
+For each initial pressure the FEM (:mod:`softgrip_env.fem.plane_strain_fingertip`) is
 pressed up to the largest comparison load; its curves are interpolated at the comparison loads and set
 against :func:`~softgrip_env.analytical.fluid_finger.solve_loaded_state` for the same finger. The FEM
 wall is a neo-Hookean Yeoh solid whose plane-strain modulus equals the analytical ``E``, so that both
@@ -29,14 +29,14 @@ from softgrip_env.analytical.fluid_finger import (
     solve_load_sweep,
 )
 from softgrip_env.experiments.fingertip import PAPER_INITIAL_PRESSURES_PA
-from softgrip_env.experiments.manifest import source_commit
+from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.fem.plane_strain_fingertip import (
     FEMConvergenceError,
     PlaneStrainFingertipConfig,
     solve_fingertip_fem,
     yeoh_with_plane_strain_modulus,
 )
-from softgrip_env.io_utils import AtomicOutput, atomic_write_json, atomic_write_text
+from softgrip_env.io_utils import AtomicOutput, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 DEFAULT_OUT_DIR = Path("outputs") / "fingertip_validation"
@@ -308,29 +308,24 @@ def write_validation_outputs(
     Returns:
         The written files, keyed ``csv``, ``figure`` and ``manifest``.
     """
-    import softgrip_env
-
     out_dir = Path(out_dir)
     paths = {"csv": atomic_write_text(out_dir / CSV_NAME, _csv_text(v))}
     if plots:
         paths["figure"] = plot_validation(v, out_dir / FIGURE_NAME)
-    manifest = {
-        "study": "fingertip_validation",
-        "compares": "analytical fluid-filled fingertip vs plane-strain FEM (issue 7 part 3)",
-        "config": dataclasses.asdict(v.config),
-        "config_units": "SI (m, Pa, N/m)",
-        "agreement_from_load_n_per_mm": {
-            f"{p / MPA:g}": (None if np.isnan(w) else w * MM)
+    paths["manifest"] = write_manifest(
+        out_dir,
+        "fingertip_validation",
+        v.config,
+        v.wall_time_s,
+        [p.name for p in paths.values()] + [MANIFEST_NAME],
+        compares="analytical fluid-filled fingertip vs plane-strain FEM",
+        agreement_from_load_n_per_mm={
+            f"{p / MPA:g}": (None if np.isnan(w) else float(w * MM))
             for p, w in zip(v.initial_pressures_pa, v.agreement_from_load_n_per_m, strict=True)
         },
-        "max_abs_relative_difference": float(np.max(np.abs(v.relative_difference))),
-        "fem_steps": v.fem_steps.tolist(),
-        "package_version": softgrip_env.__version__,
-        "git_commit": source_commit(),
-        "wall_time_s": v.wall_time_s,
-        "files": [CSV_NAME, *([FIGURE_NAME] if plots else [])],
-    }
-    paths["manifest"] = atomic_write_json(out_dir / MANIFEST_NAME, manifest)
+        max_abs_relative_difference=float(np.max(np.abs(v.relative_difference))),
+        fem_steps=v.fem_steps.tolist(),
+    )
     return paths
 
 

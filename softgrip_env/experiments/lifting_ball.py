@@ -6,7 +6,17 @@ maximum deformation, the ball's average displacement and the finger's maximum an
 Mises stress. Here the scripted run is: chamber pressure ramps from 0 to ``pressure_pa`` over
 ``close_s``, is held for ``settle_s``, the mount then rises ``lift_m`` over ``lift_s`` and holds
 for ``hold_s``. The ball counts as lifted when it stays at least ``success_height_m`` above the
-base plate through the last ``success_hold_s`` of the run (the LiftingBall task's success rule).
+base plate through the last ``success_hold_s`` of the run (the LiftingBall task's success rule,
+:data:`softgrip_env.envs.lifting_ball.SUCCESS_HEIGHT_M` and ``SUCCESS_HOLD_S``). The pressure must lie
+in ``[0, max_pressure_pa]`` of the run's actuation: MuJoCo would clamp a larger command silently.
+
+Forces and stresses
+-------------------
+Each finger's contact with the ball is reported twice: the normal force (summed over its
+contacts, ``contact_force_*_n``), which sets what friction can carry, and the magnitude of the net
+contact force, normal and friction together (the builder's contact sensor,
+``contact_net_force_*_n``). The stress surrogates were fitted on the FEM's net contact force, so
+they are evaluated at the net force.
 
 Two load cases
 --------------
@@ -41,10 +51,8 @@ from typing import Any
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
 from softgrip_env.io_utils import AtomicOutput, atomic_write_json, atomic_write_text
-
-SUCCESS_HEIGHT_M = 0.020
-"""Ball height above the base plate that counts as lifted (m): the lifting task's threshold."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -52,7 +60,7 @@ class LiftConfig:
     """The scripted lifting-ball run (SI).
 
     Attributes:
-        pressure_pa: chamber pressure of all fingers (Pa).
+        pressure_pa: chamber pressure of all fingers (Pa), in ``[0, max_pressure_pa]`` of the actuation.
         spacing_m: radial spacing RS (m).
         finger_model: ``"chain"`` or ``"rod"``.
         actuation_file: fitted actuation file; None uses the finger model's default.
@@ -77,7 +85,7 @@ class LiftConfig:
     hold_s: float = 1.5
     lift_m: float = 0.030
     success_height_m: float = SUCCESS_HEIGHT_M
-    success_hold_s: float = 1.0
+    success_hold_s: float = SUCCESS_HOLD_S
     sample_hz: float = 25.0
     render: bool = True
     gravity: bool = True
@@ -90,8 +98,9 @@ class LiftConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}={v!r} is invalid: it must be a finite number > 0")
-        if not 0.0 <= self.pressure_pa <= 100e3:
-            raise ValueError(f"pressure_pa={self.pressure_pa!r} is invalid: valid range is [0, 100000] Pa")
+        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
+
+        check_pressure_pa("pressure_pa", self.pressure_pa, max_pressure_pa(self.actuation_file, self.finger_model))
         if self.success_hold_s > self.hold_s + self.lift_s:
             raise ValueError(f"success_hold_s={self.success_hold_s} is longer than lift_s + hold_s")
 
@@ -126,7 +135,8 @@ class LiftResult:
     time_s: np.ndarray
     pressure_cmd_pa: np.ndarray
     pressure_pa: np.ndarray  # (n, 3) filtered chamber pressures
-    contact_force_n: np.ndarray  # (n, 3)
+    contact_force_n: np.ndarray  # (n, 3) normal force of each finger on the ball
+    contact_net_force_n: np.ndarray  # (n, 3) magnitude of each finger's net contact force (normal and friction)
     ball_height_m: np.ndarray  # above the base plate
     ball_disp_m: np.ndarray  # (n, 3) from the start
     mount_lift_m: np.ndarray
@@ -137,6 +147,7 @@ class LiftResult:
     wall_time_s: float = 0.0
     ball_mass_kg: float = 0.0
     friction: float = 0.0
+    gravity_m_s2: float = 0.0  # magnitude of the model's gravity in the run (0 in the paper's load case)
 
 
 def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
@@ -144,7 +155,8 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     import mujoco
     from tqdm import tqdm
 
-    from softgrip_env.calibration.surrogates import default_surrogates
+    from softgrip_env.calibration.surrogates import surrogates_for
+    from softgrip_env.experiments.common import contact_sensor_adrs, net_contact_forces_n
     from softgrip_env.geometry import GripperGeometry
     from softgrip_env.mjcf.builder import build_model, resolve_actuation
     from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures, set_mount_lift
@@ -159,6 +171,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         model.opt.gravity[:] = 0.0
     data = mujoco.MjData(model)
     q = GripperQueries(model)
+    sensor_adrs = contact_sensor_adrs(model, q.n_fingers)
     mujoco.mj_forward(model, data)
     q.set_reference_surface(data)
     ball0 = data.xpos[q.ball_body_id].copy()
@@ -170,7 +183,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         from softgrip_env.render import FrameRenderer
 
         renderer = FrameRenderer(model, config.width, config.height)
-    rows: dict[str, list] = {k: [] for k in ("t", "pcmd", "p", "f", "h", "d", "lift", "dmax", "davg")}
+    rows: dict[str, list] = {k: [] for k in ("t", "pcmd", "p", "f", "fnet", "h", "d", "lift", "dmax", "davg")}
     frames: list[np.ndarray] = []
 
     def sample() -> None:
@@ -180,6 +193,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         rows["pcmd"].append(config.pressure_at(data.time))
         rows["p"].append(q.chamber_pressures_pa(data))
         rows["f"].append(forces)
+        rows["fnet"].append(net_contact_forces_n(data.sensordata, sensor_adrs))
         rows["h"].append(q.object_height_above_plate_m(data))
         rows["d"].append(data.xpos[q.ball_body_id] - ball0)
         rows["lift"].append(q.mount_lift_m(data))
@@ -210,6 +224,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         pressure_cmd_pa=arr["pcmd"],
         pressure_pa=arr["p"],
         contact_force_n=arr["f"],
+        contact_net_force_n=arr["fnet"],
         ball_height_m=arr["h"],
         ball_disp_m=arr["d"],
         mount_lift_m=arr["lift"],
@@ -219,13 +234,18 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     )
     res.ball_mass_kg = float(model.body_mass[q.ball_body_id])
     res.friction = resolve_actuation(config.actuation_file, config.finger_model).friction
-    res.summary = summarise(res, default_surrogates(config.finger_model))
+    res.gravity_m_s2 = float(np.linalg.norm(model.opt.gravity))
+    res.summary = summarise(res, surrogates_for(config.actuation_file, config.finger_model))
     res.wall_time_s = time.perf_counter() - t_wall
     return res
 
 
 def summarise(res: LiftResult, surrogates=None) -> dict[str, Any]:
-    """The paper's quantities for the run, in edge units (mm, kPa, N)."""
+    """The paper's quantities for the run, in edge units (mm, kPa, N).
+
+    ``surrogates`` (``calibration.surrogates.StressSurrogates``) give the stresses from the final
+    chamber pressures and net contact forces; None reports them as not available.
+    """
     cfg = res.config
     final_window = res.time_s >= res.time_s[-1] - cfg.success_hold_s
     lifted = bool(np.all(res.ball_height_m[final_window] >= cfg.success_height_m))
@@ -239,9 +259,12 @@ def summarise(res: LiftResult, surrogates=None) -> dict[str, Any]:
         "finger_avg_deformation_mm": float(res.finger_avg_deformation_m[-1] / units.MM),
         "contact_force_final_n": [float(v) for v in f_final],
         "contact_force_max_n": [float(v) for v in res.contact_force_n.max(axis=0)],
+        "contact_net_force_final_n": [float(v) for v in res.contact_net_force_n[-1]],
         "mount_lift_mm": float(res.mount_lift_m[-1] / units.MM),
         "gravity": cfg.gravity,
-        "load_case": "with gravity (9.81 m/s^2)" if cfg.gravity else "the paper's static load case: no gravity load",
+        "load_case": f"with gravity ({res.gravity_m_s2:g} m/s^2)"
+        if cfg.gravity
+        else "the paper's static load case: no gravity load",
         "pressure_kpa": cfg.pressure_pa / units.KPA,
         "spacing_mm": cfg.spacing_m / units.MM,
         "finger_model": cfg.finger_model,
@@ -252,21 +275,25 @@ def summarise(res: LiftResult, surrogates=None) -> dict[str, Any]:
         # what friction can carry, from the grip just before the mount starts to rise
         before = int(np.searchsorted(res.time_s, cfg.close_s + cfg.settle_s)) - 1
         grip_n = float(res.contact_force_n[max(before, 0)].sum())
-        out["ball_weight_n"] = res.ball_mass_kg * 9.81
+        out["ball_weight_n"] = res.ball_mass_kg * res.gravity_m_s2
         out["grip_normal_force_n"] = grip_n
         out["friction_coefficient"] = res.friction
         out["grip_friction_capacity_n"] = res.friction * grip_n
-        out["liftable_mass_by_friction_kg"] = res.friction * grip_n / 9.81
+        out["liftable_mass_by_friction_kg"] = res.friction * grip_n / res.gravity_m_s2
     if surrogates is not None:
-        s = surrogates.evaluate(res.pressure_pa[-1], f_final)
+        s = surrogates.evaluate(res.pressure_pa[-1], res.contact_net_force_n[-1])
         out["finger_vm_max_kpa"] = float(np.max(s["finger_vm_max_pa"]) / units.KPA)
         out["finger_vm_avg_kpa"] = float(np.mean(s["finger_vm_avg_pa"]) / units.KPA)
         out["ball_stress_max_kpa"] = float(np.max(s["ball_stress_max_pa"]) / units.KPA)
-        out["stress_source"] = "calibration surrogates fitted on the FEM sweeps (not computed by MuJoCo)"
+        out["stress_source"] = (
+            "calibration surrogates fitted on the FEM sweeps, at the final pressure and net contact force "
+            "(not computed by MuJoCo)"
+        )
     else:
         out["finger_vm_max_kpa"] = None
         out["finger_vm_avg_kpa"] = None
-        out["stress_source"] = "not available: the default fitted file of this finger model has no surrogates"
+        out["ball_stress_max_kpa"] = None
+        out["stress_source"] = "not available: neither the actuation file nor the finger model's default has surrogates"
     return out
 
 
@@ -283,6 +310,9 @@ def _timeseries_csv(res: LiftResult) -> str:
             "contact_force0_n",
             "contact_force1_n",
             "contact_force2_n",
+            "contact_net_force0_n",
+            "contact_net_force1_n",
+            "contact_net_force2_n",
             "ball_height_above_plate_mm",
             "ball_dz_mm",
             "mount_lift_mm",
@@ -296,6 +326,7 @@ def _timeseries_csv(res: LiftResult) -> str:
                 f"{res.pressure_cmd_pa[k] / units.KPA:.4f}",
                 *(f"{v / units.KPA:.4f}" for v in res.pressure_pa[k]),
                 *(f"{v:.5f}" for v in res.contact_force_n[k]),
+                *(f"{v:.5f}" for v in res.contact_net_force_n[k]),
                 f"{res.ball_height_m[k] / units.MM:.4f}",
                 f"{res.ball_disp_m[k, 2] / units.MM:.4f}",
                 f"{res.mount_lift_m[k] / units.MM:.4f}",

@@ -14,10 +14,16 @@ Backends
     held ``hold_s`` per level (the equilibrium at each pressure; the same procedure the
     calibration uses). Average and maximum total deformation are the mean and maximum
     displacement of the finger's surface sample points in its own frame (the analogue of the
-    FEM's node average); stresses come from the calibration surrogates and are marked as such.
+    FEM's node average); stresses come from the calibration surrogates (those of
+    ``actuation_file`` when it has them, else the finger model's default ones), evaluated at the
+    chamber pressure and the magnitude of the net finger-ball contact force, and are marked as
+    such. Pressures must lie in ``(0, max_pressure_pa]`` of the actuation (MuJoCo would clamp a
+    larger command silently); a case that diverges raises
+    :class:`~softgrip_env.mjcf.control.SimulationUnstable` naming its pressure and spacing.
 ``fem``
     The embedded hyperelastic FEM (``softgrip_env.fem``): one sweep per spacing, or the CSV
     sweeps in ``fem_sweeps_dir`` when given (e.g. the shipped ``calibration/fem_sweeps``).
+    Pressures up to ``MAX_PRESSURE_LIMIT_PA``; the FEM has no gravity load and no actuation file.
 """
 
 from __future__ import annotations
@@ -59,14 +65,15 @@ class StaticBallStudyConfig:
     Attributes:
         backend: ``"mujoco"`` or ``"fem"``.
         finger_model: ``"chain"`` or ``"rod"`` (MuJoCo backend).
-        actuation_file: fitted actuation file; None: the finger model's default.
-        pressures_pa: chamber pressures (Pa), ascending.
+        actuation_file: fitted actuation file; None: the finger model's default (MuJoCo backend only).
+        pressures_pa: chamber pressures (Pa), ascending, in ``(0, max_pressure_pa]`` of the actuation
+            (MuJoCo backend) or ``(0, MAX_PRESSURE_LIMIT_PA]`` (FEM backend).
         spacings_m: radial spacings (m).
         hold_s: time each pressure level is held (s, MuJoCo backend).
         fem_mesh: FEM mesh level (``coarse``, ``default``, ``fine``).
-        fem_sweeps_dir: read FEM sweeps from this folder instead of solving (FEM backend).
-        gravity: MuJoCo backend: include the fingers' own weight. The paper's study and the FEM
-            carry no gravity load, so the default leaves it out for a like-for-like study; with
+        fem_sweeps_dir: read FEM sweeps from this folder instead of solving (FEM backend only).
+        gravity: MuJoCo backend only: include the fingers' own weight. The paper's study and the
+            FEM carry no gravity load, so the default leaves it out for a like-for-like study; with
             it the soft calibrated fingers droop about 1 mm inward and touch the ball earlier.
     """
 
@@ -83,9 +90,33 @@ class StaticBallStudyConfig:
     def __post_init__(self) -> None:
         if self.backend not in ("mujoco", "fem"):
             raise ValueError(f"backend={self.backend!r} is invalid: valid values are ('mujoco', 'fem')")
-        p = np.asarray(self.pressures_pa)
-        if p.size == 0 or np.any(np.diff(p) <= 0) or p[0] <= 0 or p[-1] > 100e3:
-            raise ValueError(f"pressures_pa={self.pressures_pa!r} is invalid: ascending values in (0, 100000] Pa")
+        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
+        from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
+
+        if self.backend == "fem":
+            for name, value, none in (
+                ("gravity", self.gravity, False),
+                ("actuation_file", self.actuation_file, None),
+            ):
+                if value != none:
+                    raise ValueError(
+                        f"{name}={value!r} is invalid with backend='fem' (the FEM study has none): "
+                        f"valid value is {none!r}"
+                    )
+        elif self.fem_sweeps_dir is not None:
+            raise ValueError(
+                f"fem_sweeps_dir={self.fem_sweeps_dir!r} is invalid with backend='mujoco': valid value is None"
+            )
+        p = np.asarray(self.pressures_pa, dtype=float)
+        if p.ndim != 1 or p.size == 0 or np.any(np.diff(p) <= 0):
+            raise ValueError(f"pressures_pa={self.pressures_pa!r} is invalid: one or more ascending values (Pa)")
+        limit = (
+            max_pressure_pa(self.actuation_file, self.finger_model)
+            if self.backend == "mujoco"
+            else MAX_PRESSURE_LIMIT_PA
+        )
+        for k, v in enumerate(self.pressures_pa):
+            check_pressure_pa(f"pressures_pa[{k}]", v, limit, allow_zero=False)
         if not (math.isfinite(self.hold_s) and self.hold_s > 0):
             raise ValueError(f"hold_s={self.hold_s!r} is invalid: it must be > 0")
 
@@ -145,14 +176,19 @@ def run_static_ball_study(
 
 
 def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult:
-    import mujoco
     from mujoco import batch
     from tqdm import tqdm
 
     from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
-    from softgrip_env.calibration.surrogates import default_surrogates
+    from softgrip_env.calibration.surrogates import surrogates_for
+    from softgrip_env.experiments.common import (
+        check_batch_stable,
+        contact_found,
+        contact_sensor_adrs,
+        net_contact_forces_n,
+        raise_batch_error,
+    )
     from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf import names
     from softgrip_env.mjcf.builder import build_model
     from softgrip_env.mjcf.queries import GripperQueries
 
@@ -168,10 +204,11 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
         m.actuator_dynprm[q.pressure_actuator_ids, 0] = CALIBRATION_PRESSURE_TIME_CONSTANT_S
         if not config.gravity:
             m.opt.gravity[:] = 0.0
-    surrogates = default_surrogates(config.finger_model)
+    surrogates = surrogates_for(config.actuation_file, config.finger_model)
     b = batch.Batch(models[0], nsim=len(models))
     b.set_models(models)
     xpos, xmat, site_xpos, sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("site_xpos"), b.bind("sensordata")
+    qpos, qvel = b.bind("qpos"), b.bind("qvel")
     b.reset()
     for k, q in enumerate(queries):
         q.set_reference_surface(_DataView(np.array(xpos[k]), np.array(xmat[k])))
@@ -180,22 +217,28 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
     tip = q0.tip_site_ids[0]
     rest = np.array(site_xpos[:, tip, :])
     R = grippers[0].finger_rotation(0)
-    adr = [
-        int(base.sensor_adr[mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(i))])
-        for i in range(3)
-    ]
+    # the three fingers are the same mechanism at the same pressure: finger 0 stands for them, as in the FEM
+    adr0 = contact_sensor_adrs(base, 1)
     nstep = max(1, int(round(config.hold_s / base.opt.timestep)))
     ctrl = np.zeros((len(models), base.nu))
     rows = []
     for p in tqdm(config.pressures_pa, desc="static-ball study (mujoco)", unit="level", disable=not progress):
         ctrl[:, q0.pressure_actuator_ids] = p
         b.ctrl = ctrl
-        b.step(nstep=nstep)
-        b.forward()
+
+        def case(k: int, p: float = p) -> str:
+            return f"static-ball case at {p / units.KPA:g} kPa, RS {config.spacings_m[k] / units.MM:g} mm"
+
+        try:
+            b.step(nstep=nstep)
+            b.forward()
+        except batch.SimulationError as exc:
+            raise_batch_error(exc, case)
+        check_batch_stable(b, qpos, qvel, case)
         for k, (g, q) in enumerate(zip(grippers, queries, strict=True)):
             sd = np.array(sensordata[k])
-            found = sd[adr[0]] > 0
-            force = float(np.linalg.norm(sd[adr[0] + 1 : adr[0] + 4]))
+            found = bool(contact_found(sd, adr0)[0])
+            force = float(net_contact_forces_n(sd, adr0)[0])
             disp = (np.array(site_xpos[k, tip]) - rest[k]) @ R
             avg, mx = q.surface_deformation_m(_DataView(np.array(xpos[k]), np.array(xmat[k])))
             row = {
@@ -218,9 +261,9 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
             rows.append({c: row[c] for c in COLUMNS})
     rows.sort(key=lambda r: (r["spacing_mm"], r["pressure_kpa"]))
     source = (
-        "calibration surrogates fitted on the FEM sweeps (pressure, contact force)"
+        "calibration surrogates fitted on the FEM sweeps (pressure, net contact force)"
         if surrogates is not None
-        else "not available: the default fitted file has no surrogates"
+        else "not available: neither the actuation file nor the finger model's default fitted file has surrogates"
     )
     return StudyResult(
         config=config,
@@ -256,8 +299,10 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
             run_and_write(fem_cfg, path, progress=progress)  # resumes from its checkpoint if interrupted
             sweeps.append(read_sweep(path))
     rows = []
+    from softgrip_env.geometry import GripperGeometry
+
     for s in sweeps:
-        cr = 1.0 - 0.050 / (2.0 * s.spacing_m)
+        cr = GripperGeometry(radial_spacing_m=s.spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm
         cols = s.columns
         for k, p in enumerate(s.pressure_pa):
             if not any(abs(p - q) < 1.0 for q in config.pressures_pa):

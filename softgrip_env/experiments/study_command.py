@@ -1,10 +1,17 @@
-"""``softgrip study static-ball | lift-map``: run a study and write its folder (CSV, JSON, plots, report, manifest)."""
+"""``softgrip study static-ball | lift-map``: run a study and write its folder (CSV, JSON, plots, report, manifest).
+
+Every option given is used or refused: an option that does not apply to the chosen study or
+backend (``--backend``, ``--fem-mesh`` or ``--fem-sweeps`` for the lift map, ``--fem-*`` for the
+MuJoCo backend, ``--gravity``, ``--finger-model`` or ``--actuation-file`` for the FEM backend)
+ends the command with status 2 and a message naming it.
+"""
 
 from __future__ import annotations
 
 import argparse
 import csv
 import io
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +58,7 @@ def _plot_lift_map(result, path: Path) -> Path:
     for (s, d), p in result.min_pressure_kpa.items():
         if p is not None:
             grid[d_mm.index(d), s_mm.index(s)] = p
+    not_applicable = {(r["spacing_mm"], r["ball_diameter_mm"]) for r in result.rows if not r["applicable"]}
     fig, ax = plt.subplots(figsize=(6, 4.5))
     im = ax.imshow(grid, origin="lower", cmap="viridis", aspect="auto")
     ax.set_xticks(range(len(s_mm)), [f"{s:g}" for s in s_mm])
@@ -59,7 +67,8 @@ def _plot_lift_map(result, path: Path) -> Path:
     ax.set_ylabel("steel ball diameter (mm)")
     for i in range(len(d_mm)):
         for j in range(len(s_mm)):
-            txt = "n/a" if d_mm[i] / 2 >= s_mm[j] else ("no lift" if np.isnan(grid[i, j]) else f"{grid[i, j]:g}")
+            pair = (round(s_mm[j], 6), round(d_mm[i], 6))
+            txt = "n/a" if pair in not_applicable else ("no lift" if np.isnan(grid[i, j]) else f"{grid[i, j]:g}")
             ax.text(j, i, txt, ha="center", va="center", color="w" if not np.isnan(grid[i, j]) else "k", fontsize=9)
     fig.colorbar(im, ax=ax, label="minimum lifting pressure (kPa)")
     ax.set_title(f"Minimum pressure that lifts the ball ({cfg.finger_model} finger)", fontsize=10)
@@ -72,9 +81,13 @@ def _plot_lift_map(result, path: Path) -> Path:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("which", choices=("static-ball", "lift-map"), help="the study to run")
-    parser.add_argument("--finger-model", choices=("chain", "rod"), default="chain")
-    parser.add_argument("--backend", choices=("mujoco", "fem"), default="mujoco", help="static-ball only")
-    parser.add_argument("--fem-mesh", choices=("coarse", "default", "fine"), default="default")
+    parser.add_argument(
+        "--finger-model", choices=("chain", "rod"), default=None, help="MuJoCo finger model (default: chain)"
+    )
+    parser.add_argument("--backend", choices=("mujoco", "fem"), default=None, help="static-ball only (default: mujoco)")
+    parser.add_argument(
+        "--fem-mesh", choices=("coarse", "default", "fine"), default=None, help="FEM backend (default: default)"
+    )
     parser.add_argument(
         "--fem-sweeps",
         type=Path,
@@ -83,39 +96,88 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--gravity",
-        action="store_true",
-        help="static-ball, MuJoCo: include the fingers' weight (the paper's study has none)",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="include gravity (MuJoCo only; static-ball default: off, as in the paper's study; lift-map default: on)",
     )
-    parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
+    parser.add_argument(
+        "--actuation-file", default=None, help="fitted actuation JSON, MuJoCo only (default: the model's default)"
+    )
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: outputs/study/<study>_<backend>)"
     )
 
 
+_FLAGS = {
+    "backend": "--backend",
+    "fem_mesh": "--fem-mesh",
+    "fem_sweeps": "--fem-sweeps",
+    "gravity": "--gravity/--no-gravity",
+    "finger_model": "--finger-model",
+    "actuation_file": "--actuation-file",
+}
+_NOT_FOR = {
+    ("lift-map", None): ("the lift map", ("backend", "fem_mesh", "fem_sweeps")),
+    ("static-ball", "mujoco"): ("the static-ball study with the MuJoCo backend", ("fem_mesh", "fem_sweeps")),
+    ("static-ball", "fem"): (
+        "the static-ball study with the FEM backend",
+        ("gravity", "finger_model", "actuation_file"),
+    ),
+}
+
+
+def _refused_option(args: argparse.Namespace) -> str | None:
+    """The message for the first option given that does not apply, or None."""
+    key = ("lift-map", None) if args.which == "lift-map" else ("static-ball", args.backend or "mujoco")
+    what, dests = _NOT_FOR[key]
+    for dest in dests:
+        if getattr(args, dest) is not None:
+            return f"{_FLAGS[dest]} does not apply to {what}"
+    return None
+
+
 def run_from_args(args: argparse.Namespace) -> int:
+    refused = _refused_option(args)
+    if refused is not None:
+        print(f"softgrip study: {refused}", file=sys.stderr)
+        return 2
+    finger_model = args.finger_model or "chain"
     if args.which == "static-ball":
         from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
         from softgrip_env.experiments.study_outputs import write_study_outputs
 
-        cfg = StaticBallStudyConfig(
-            backend=args.backend,
-            finger_model=args.finger_model,
-            actuation_file=args.actuation_file,
-            fem_mesh=args.fem_mesh,
-            fem_sweeps_dir=None if args.fem_sweeps is None else str(args.fem_sweeps),
-            gravity=args.gravity,
-        )
-        tag = args.finger_model if args.backend == "mujoco" else "fem"
+        backend = args.backend or "mujoco"
+        try:
+            cfg = StaticBallStudyConfig(
+                backend=backend,
+                finger_model=finger_model,
+                actuation_file=args.actuation_file,
+                fem_mesh=args.fem_mesh or "default",
+                fem_sweeps_dir=None if args.fem_sweeps is None else str(args.fem_sweeps),
+                gravity=bool(args.gravity),
+            )
+        except ValueError as exc:
+            print(f"softgrip study: {exc}", file=sys.stderr)
+            return 2
+        tag = finger_model if backend == "mujoco" else "fem"
         out = args.out or Path("outputs/study") / f"static_ball_{tag}"
-        result = run_static_ball_study(cfg, work_dir=out / "fem_sweeps" if args.backend == "fem" else None)
+        result = run_static_ball_study(cfg, work_dir=out / "fem_sweeps" if backend == "fem" else None)
         for p in write_study_outputs(result, out):
             print(p)
         print(f"contact onset (kPa): {result.onset_kpa}  ({result.wall_time_s:.2f} s)")
         return 0
+    from dataclasses import replace
+
     from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
 
-    cfg = LiftMapConfig(finger_model=args.finger_model, actuation_file=args.actuation_file)
-    out = args.out or Path("outputs/study") / f"lift_map_{args.finger_model}"
+    try:
+        cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)
+        if args.gravity is not None:
+            cfg = replace(cfg, run=replace(cfg.run, gravity=args.gravity))
+    except ValueError as exc:
+        print(f"softgrip study: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or Path("outputs/study") / f"lift_map_{finger_model}"
     result = run_lift_map(cfg)
     for p in write_lift_map_outputs(result, out):
         print(p)

@@ -2,14 +2,27 @@
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from softgrip_env.calibration import fit
 from softgrip_env.calibration.data import SweepFormatError, read_sweep
-from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, SweepCase, fit_actuation, sweeps_from_simulation
+from softgrip_env.calibration.fit import (
+    FIT_FIELDS,
+    FitConfig,
+    SweepCase,
+    SweepSimulator,
+    fit_actuation,
+    sweeps_from_simulation,
+)
+from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates
+from softgrip_env.geometry.gripper import GripperGeometry
+from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams
 
 GOOD = "pressure_kpa,tip_dx_mm,tip_dy_mm,tip_dz_mm\n5,1.0,0,-0.2\n10,2.1,0,-0.5\n15,3.3,0,-0.8\n"
@@ -120,3 +133,52 @@ def test_fit_recovers_the_parameters_that_made_a_synthetic_chain_sweep_within_1_
 
 def test_fit_recovers_the_parameters_that_made_a_synthetic_rod_sweep_within_1_percent():
     _recover("rod")
+
+
+def test_sweep_hash_is_that_of_the_files_bytes_whatever_its_line_endings(tmp_path):
+    """A CRLF file is hashed as stored, not as read back with LF line endings."""
+    path = tmp_path / "crlf.csv"
+    path.write_bytes(GOOD.replace("\n", "\r\n").encode())
+    assert read_sweep(path).sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_unknown_surrogate_quantity_is_named_with_the_valid_ones():
+    with pytest.raises(ValueError, match=r"'finger_vm_p99_pa' is unknown: valid quantities are \[") as info:
+        StressSurrogates.from_dict({"coefficients": {"finger_vm_p99_pa": [1.0]}})
+    assert all(q in str(info.value) for q in FEATURES)
+
+
+def test_fit_box_keeps_the_gain_below_its_pole_at_every_corner():
+    """The fit's normalised gain is a fraction of the pole EI / (L p_max) of the same parameter set,
+    so every corner of the box, the softest stiffness with the largest gain included, builds."""
+    start = ActuationParams()
+    lo, hi = fit._bounds(FIT_FIELDS)
+    length_m = GripperGeometry().finger.length_m
+    for corner in itertools.product(*zip(lo, hi, strict=True)):
+        p = fit._from_x(np.array(corner), FIT_FIELDS, start, length_m)
+        assert p.moment_gain_per_rad_m3 < p.moment_gain_limit_per_rad_m3(length_m)
+
+
+def test_a_start_outside_the_fit_box_is_clipped_with_a_warning_and_recorded():
+    """A start below the axis depth's box is moved onto the box, warned about and listed in the result."""
+    lowest_m = fit._BOUNDS["neutral_axis_depth_m"][1]
+    sweeps = sweeps_from_simulation(ActuationParams(), [SweepCase(spacing_m=None, pressure_pa=np.array([20e3, 40e3]))])
+    cfg = FitConfig(fit_fields=("neutral_axis_depth_m",), max_iter=1)
+    initial = ActuationParams(neutral_axis_depth_m=0.5 * lowest_m)
+    with pytest.warns(RuntimeWarning, match="neutral_axis_depth_m"):
+        result = fit_actuation(sweeps, initial, cfg, progress=False)
+    assert [(c["field"], c["value"], c["clipped_to"]) for c in result.start_clipped] == [
+        ("neutral_axis_depth_m", 0.5 * lowest_m, pytest.approx(lowest_m, rel=1e-12))
+    ]
+
+
+def test_simulator_writes_the_gains_into_every_fingers_actuator():
+    """Four fingers: a parameter set that reuses a cached build gets its gain on all four actuators."""
+    g = GripperGeometry(n_fingers=4)
+    sim = SweepSimulator("chain", [SweepCase(spacing_m=None, pressure_pa=np.array([20e3]))], gripper=g)
+    first = ActuationParams()
+    sim._models(first)
+    second = first.replace(moment_per_pressure_m3=2.0 * first.moment_per_pressure_m3)
+    (model,) = sim._models(second)
+    for i in range(g.n_fingers):
+        assert model.actuator(names.pressure_actuator(i)).gainprm[0] == second.moment_per_pressure_m3

@@ -16,6 +16,7 @@ from softgrip_env.calibration.fingertip_pad_fit import (
     EQUILIBRIUM_RTOL,
     SHIPPED_INITIAL_PRESSURES_PA,
     PadFitConfig,
+    PadFitError,
     PlateRig,
     add_arguments,
     analytic_deflections_m,
@@ -27,23 +28,24 @@ from softgrip_env.calibration.fingertip_pad_fit import (
 )
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.builder import SCENES, build_model, build_spec
+from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, SCENES, build_model, build_spec
 from softgrip_env.mjcf.control import set_chamber_pressures
-from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE, rod_cap_body
+from softgrip_env.mjcf.fingers import DEFAULT_N_LINKS, FINGER_CONAFFINITY, FINGER_CONTYPE
 from softgrip_env.mjcf.fingertip_pad import (
     FingertipPad,
     add_fingertip_pads,
     contact_inverse_weight,
     load_fingertip_pad,
-    pad_geom,
-    pad_visual,
 )
+from softgrip_env.mjcf.names import pad_geom, pad_visual, rod_cap_body
 from softgrip_env.mjcf.queries import GripperQueries
 from softgrip_env.units import MM
 
 FINGER_MODELS = ("chain", "rod")
 GRASP_PRESSURE_PA = 50e3
 HOLD_S = 2.0
+MAX_INVERSE_WEIGHT_DRIFT = 0.075
+"""Bound on the pad contact's inverse-weight drift from qpos0 to a grasp (see the grasp-force test)."""
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +99,7 @@ def test_pad_compiles_in_every_model_and_scene_with_named_pad_geoms(finger_model
     """Every finger carries a named pad ellipsoid with the finger's collision bits, priority 1 and
     the pad's solimp; no geom is unnamed."""
     m = build_model(finger_model=finger_model, scene=scene, fingertip_pad=pad)
-    for i in range(3):
+    for i in range(GripperGeometry().n_fingers):
         g = m.geom(pad_geom(i))
         assert g.type[0] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
         assert (g.contype[0], g.conaffinity[0], g.priority[0]) == (FINGER_CONTYPE, FINGER_CONAFFINITY, 1)
@@ -109,7 +111,7 @@ def test_pad_compiles_in_every_model_and_scene_with_named_pad_geoms(finger_model
 @pytest.mark.parametrize("finger_model", FINGER_MODELS)
 def test_pad_mass_is_added_to_the_tip_body(finger_model, pad):
     """The tip body gets heavier by exactly the pad's fluid and wall mass."""
-    tip = names.link_body(0, 5) if finger_model == "chain" else rod_cap_body(0)
+    tip = names.link_body(0, DEFAULT_N_LINKS - 1) if finger_model == "chain" else rod_cap_body(0)
     bare = build_model(finger_model=finger_model, scene="free")
     padded = build_model(finger_model=finger_model, scene="free", fingertip_pad=pad)
     added = padded.body(tip).mass[0] - bare.body(tip).mass[0]
@@ -132,7 +134,7 @@ def test_every_pad_presses_the_ball_when_the_fingers_close(finger_model, pad):
     m = build_model(finger_model=finger_model, scene="static_ball", fingertip_pad=pad)
     data, q = _hold(m, GRASP_PRESSURE_PA)
     contacts = _pad_ball_contacts(m, data, q)
-    assert sorted(i for i, *_ in contacts) == [0, 1, 2]
+    assert sorted(i for i, *_ in contacts) == list(range(q.n_fingers))
     assert all(force > 0.0 for _, force, *_ in contacts)
 
 
@@ -141,12 +143,16 @@ def test_grasp_force_follows_the_fitted_law_up_to_the_inverse_weight_drift(finge
     """In the 50 kPa static grasp the pad-ball force equals the fitted law at the contact's
     penetration, scaled by MuJoCo's inverse weight at qpos0 (where the builder measured it) over
     the one in the grasp. Tolerance: that ratio's distance from 1 (its drift with the finger's
-    configuration, measured here) plus 0.2 % for the grasp not being exactly at rest after 2 s."""
+    configuration, measured here) plus 0.2 % for the grasp not being exactly at rest after 2 s. The
+    drift itself must stay below 7.5 %: calibration/fingertip_pad.md measures at most 7.3 % (chain,
+    60 kPa, 20 kPa pad), and a larger one would mean the qpos0 measurement no longer stands for
+    the grasp."""
     m = build_model(finger_model=finger_model, scene="static_ball", fingertip_pad=pad)
     data, q = _hold(m, GRASP_PRESSURE_PA)
     for i, force, pen, k in _pad_ball_contacts(m, data, q):
         weight_qpos0 = -m.geom(pad_geom(i)).solref[0] / pad.contact_stiffness_n_per_m
         drift = contact_inverse_weight(m, data, k) / weight_qpos0 - 1.0
+        assert abs(drift) < MAX_INVERSE_WEIGHT_DRIFT
         law = float(pad.static_force_n(pen))
         assert force == pytest.approx(law, rel=abs(drift) + 2e-3)
 
@@ -168,6 +174,16 @@ def test_fitted_law_reproduces_the_analytic_deflection_within_the_stored_error(p
     slack = 2.0 * EQUILIBRIUM_RTOL * analytic
     assert np.all(np.abs(err) <= doc["error"]["max_abs_m"] + slack)
     assert np.all(np.abs(err / analytic) <= doc["error"]["max_rel"] + slack / analytic)
+
+
+def test_rig_refuses_a_contact_that_involves_no_pad(pad):
+    """A contact the rig cannot assign to one of its pads raises PadFitError rather than being
+    counted into a pad's force (here the rig is told it has no pad geoms)."""
+    loads = np.array([1.0, 2.0])
+    rig = PlateRig(pad, loads, timestep_s=DEFAULT_TIMESTEP_S["chain"])
+    rig._pad_of_geom = {}
+    with pytest.raises(PadFitError, match="not between one pad and the plate"):
+        rig.equilibrium_penetrations_m(pad, np.full(len(loads), 0.5 * pad.radius_m))
 
 
 def test_higher_initial_pressure_gives_a_stiffer_pad():

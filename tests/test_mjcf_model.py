@@ -3,20 +3,24 @@ bends monotonically with pressure, and holds the steel ball without blowing up."
 
 from __future__ import annotations
 
-import math
+import re
 
 import mujoco
 import numpy as np
 import pytest
 
 from softgrip_env import ActuationParams, GripperGeometry, build_model
+from softgrip_env.calibration.params import default_actuation
+from softgrip_env.geometry import FingerGeometry
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.actuation import DEFAULT_FINGER_LENGTH_M
 from softgrip_env.mjcf.control import (
     check_pressures_pa,
     set_chamber_pressures,
     set_mount_lift,
     warning_counts,
 )
+from softgrip_env.mjcf.fingers import DEFAULT_N_ROD_EDGES, SILICONE_DENSITY_KG_M3, max_n_links
 from softgrip_env.mjcf.queries import GripperQueries
 
 FINGER_MODELS = ("chain", "rod")
@@ -57,19 +61,22 @@ def _settle(model, pressure_pa, duration_s=1.0):
 def test_model_compiles_and_every_element_is_named(finger_model, scene, spacing_m):
     """Both finger models, all scenes, RS 30/35/40 mm; no element without a name (the world
     body excepted), so everything can be looked up by name."""
-    m = build_model(GripperGeometry(radial_spacing_m=spacing_m), finger_model=finger_model, scene=scene)
+    g = GripperGeometry(radial_spacing_m=spacing_m)
+    m = build_model(g, finger_model=finger_model, scene=scene)
     for obj, count in _COUNTS.items():
         unnamed = [i for i in range(getattr(m, count)) if not mujoco.mj_id2name(m, obj, i)]
         if obj == mujoco.mjtObj.mjOBJ_BODY:
             unnamed = [i for i in unnamed if i != 0]
         assert not unnamed, f"unnamed {obj.name}: {unnamed}"
-    for i in range(3):
-        assert m.actuator(names.pressure_actuator(i)).ctrlrange[1] == pytest.approx(60e3)
+    max_pressure_pa = default_actuation(finger_model).max_pressure_pa
+    for i in range(g.n_fingers):
+        assert m.actuator(names.pressure_actuator(i)).ctrlrange[1] == pytest.approx(max_pressure_pa)
         assert mujoco.mj_actuatorInputName(m, m.actuator(names.pressure_actuator(i)).id, 0) == "pressure"
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, names.tip_site(i)) >= 0
     assert (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.BALL) >= 0) == (scene != "free")
     assert (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, names.MOUNT_LIFT) >= 0) == (scene == "lifting_ball")
-    assert m.ncam >= 2 and m.nlight >= 1
+    assert all(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, c) >= 0 for c in names.CAMERAS)
+    assert m.nlight >= 1
 
 
 def test_stiff_physical_estimate_fingers_stay_within_half_a_millimetre_at_zero_pressure():
@@ -91,14 +98,13 @@ def test_calibrated_chain_fingers_droop_under_their_own_weight_as_an_eccentrical
     a continuous beam). (The rod carries its mass in point masses on its axis, so only its tip
     cap is eccentric and it droops less: about 0.5 mm.)"""
     finger_model = "chain"
-    from softgrip_env.calibration.params import default_actuation
-    from softgrip_env.geometry import FingerGeometry, ribbed_mesh
+    from softgrip_env.geometry import ribbed_mesh
 
     params = default_actuation(finger_model)
     finger = FingerGeometry()
     mesh = ribbed_mesh(finger)
     eccentricity_m = -mesh.center_mass[0] - params.neutral_axis_depth_m
-    line_mass_kg_m = mesh.volume * 1210.0 / finger.length_m
+    line_mass_kg_m = mesh.volume * SILICONE_DENSITY_KG_M3 / finger.length_m
     beam_m = line_mass_kg_m * 9.81 * eccentricity_m * finger.length_m**3 / (3 * params.bending_stiffness_n_m2)
     disp, data = _settle(build_model(finger_model=finger_model, scene="free"), 0.0, duration_s=1.5)
     assert disp[:, 0] == pytest.approx(np.full(3, beam_m), rel=0.4)
@@ -116,7 +122,6 @@ def test_calibrated_fingers_droop_like_the_fem_finger_under_its_own_weight():
     from softgrip_env.fem.mesh import build_finger_mesh
     from softgrip_env.fem.model import FingerModel
     from softgrip_env.fem.self_weight import solve_self_weight
-    from softgrip_env.geometry import FingerGeometry
     from softgrip_env.materials import KE_575_U
 
     fem_dx_m = solve_self_weight(FingerModel(build_finger_mesh(FingerGeometry(), "coarse"), KE_575_U)).tip_disp_m[0]
@@ -145,25 +150,26 @@ def test_tip_moves_further_towards_the_axis_at_every_pressure_step_and_fingers_a
 @pytest.mark.parametrize("finger_model", FINGER_MODELS)
 @pytest.mark.parametrize("spacing_m", SPACINGS_M)
 def test_inner_finger_faces_sit_at_the_requested_radial_spacing(finger_model, spacing_m):
-    """The strain-limiting face of every finger is RS from the gripper axis, within 0.1 mm
-    (the collision boxes' inner faces; for the rod also its flex surface)."""
+    """The strain-limiting face of every finger is RS from the gripper axis, within 0.1 mm, for
+    each collision box's inner face and, for the rod, every vertex of its flex surface."""
     m = build_model(GripperGeometry(radial_spacing_m=spacing_m), finger_model=finger_model, scene="static_ball")
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     q = GripperQueries(m)
-    for i in range(3):
-        gids = [g for g in range(m.ngeom) if q.geom_finger[g] == i and m.geom_contype[g] and m.geom_type[g] == 6]
-        closest = math.inf
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    for i in range(q.n_fingers):
+        gids = [g for g in range(m.ngeom) if q.geom_finger[g] == i and m.geom_contype[g] and m.geom_type[g] == box]
+        assert gids, f"finger {i} has no collision box"
         for g in gids:  # centre of each box's +x face: the finger's inner face
             R = d.geom_xmat[g].reshape(3, 3)
             face_centre = d.geom_xpos[g] + R[:, 0] * m.geom_size[g, 0]
-            closest = min(closest, float(np.hypot(face_centre[0], face_centre[1])))
+            assert float(np.hypot(face_centre[0], face_centre[1])) == pytest.approx(spacing_m, abs=1e-4), g
         if finger_model == "rod":
             f = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_FLEX, names.rod_flex(i))
             v0, nv = m.flex_vertadr[f], m.flex_vertnum[f]
             xy = d.flexvert_xpos[v0 + 1 : v0 + nv, :2]  # vertex 0 sits inside the mount
-            closest = min(closest, np.hypot(xy[:, 0], xy[:, 1]).min() - m.flex_radius[f])
-        assert closest == pytest.approx(spacing_m, abs=1e-4)
+            surface = np.hypot(xy[:, 0], xy[:, 1]) - m.flex_radius[f]
+            assert surface == pytest.approx(np.full(len(surface), spacing_m), abs=1e-4)
 
 
 def test_ball_weighs_0_514_kg():
@@ -238,3 +244,68 @@ def test_pressure_range_is_configurable_up_to_100_kpa_and_no_further():
 def test_actuation_for_the_other_finger_model_is_refused():
     with pytest.raises(ValueError, match="finger_model"):
         build_model(finger_model="rod", actuation=ActuationParams(finger_model="chain"))
+
+
+def test_moment_gain_at_its_pole_is_refused_with_the_valid_range():
+    """At ``moment_gain_per_rad_m3 = EI / (L p_max)`` (default finger length) the bend would
+    diverge at full pressure: ActuationParams refuses it, naming the field, its value and the
+    open upper end of the valid range."""
+    p = ActuationParams()
+    pole = p.moment_gain_limit_per_rad_m3(DEFAULT_FINGER_LENGTH_M)
+    with pytest.raises(ValueError, match=r"moment_gain_per_rad_m3=.* is invalid: valid range is \[") as info:
+        p.replace(moment_gain_per_rad_m3=pole)
+    assert f"{pole:.6g})" in str(info.value)
+
+
+def test_builder_refuses_a_moment_gain_beyond_the_pole_of_a_longer_finger():
+    """The pole scales as 1 / L: a gain at 99 % of the default finger's pole is beyond the pole of
+    a finger 10 % longer, and build_model refuses it."""
+    p = ActuationParams()
+    gain = 0.99 * p.moment_gain_limit_per_rad_m3(DEFAULT_FINGER_LENGTH_M)
+    longer = GripperGeometry(finger=FingerGeometry(length_m=1.1 * DEFAULT_FINGER_LENGTH_M))
+    with pytest.raises(ValueError, match="moment_gain_per_rad_m3"):
+        build_model(longer, scene="free", actuation=p.replace(moment_gain_per_rad_m3=gain))
+
+
+def test_chain_bend_at_rest_is_the_affine_gains_closed_form():
+    """Free chain without gravity, at rest under pressure p with the gain at half its pole: the bend
+    tendon reads ``theta = g0 p L / (EI - g1 p L)`` (mjcf.actuation), twice the linear bend.
+    Tolerance 1e-6 relative: the hinges are linear springs, so only the settling in 3 s is left."""
+    base = ActuationParams()
+    pressure_pa = base.max_pressure_pa
+    length_m = FingerGeometry().length_m
+    p = base.replace(moment_gain_per_rad_m3=0.5 * base.moment_gain_limit_per_rad_m3(length_m))
+    m = build_model(scene="free", actuation=p)
+    m.opt.gravity[:] = 0.0
+    d = mujoco.MjData(m)
+    q = GripperQueries(m)
+    set_chamber_pressures(m, d, pressure_pa, q)
+    for _ in range(int(round(3.0 / m.opt.timestep))):
+        mujoco.mj_step(m, d)
+    ei = p.bending_stiffness_n_m2
+    theta = p.moment_per_pressure_m3 * pressure_pa * length_m / (ei - p.moment_gain_per_rad_m3 * pressure_pa * length_m)
+    assert q.bend_angles_rad(d) == pytest.approx(np.full(q.n_fingers, theta), rel=1e-6)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True, "one too many"])
+def test_bad_n_links_raises_value_error_with_value_and_range(bad):
+    hi = max_n_links(FingerGeometry())
+    value = hi + 1 if bad == "one too many" else bad
+    with pytest.raises(
+        ValueError, match=rf"n_links={re.escape(repr(value))} is invalid: valid range is integers 1\.\.{hi}"
+    ):
+        build_model(scene="free", n_links=value)
+
+
+def test_the_longest_chain_allowed_compiles_with_a_box_on_every_link():
+    """max_n_links links: the last link still reaches past the arched end, so its collision box
+    has a positive length and the model compiles."""
+    n = max_n_links(FingerGeometry())
+    m = build_model(scene="free", n_links=n)
+    assert m.geom(names.link_geom(0, n - 1)).size[2] > 0.0
+
+
+def test_the_rod_refuses_n_links():
+    """n_links sets the chain's links; the rod has its own edge count, so any n_links is an error."""
+    with pytest.raises(ValueError, match=r"n_links=.* is invalid for finger_model='rod'"):
+        build_model(finger_model="rod", scene="free", n_links=DEFAULT_N_ROD_EDGES)

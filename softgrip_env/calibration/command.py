@@ -122,6 +122,7 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
             "iterations": result.iterations,
             "objective": result.objective,
             "initial_objective": result.initial_objective,
+            "start_clipped": result.start_clipped,
             "hold_s": cfg.hold_s,
             "force_weight": cfg.force_weight,
         },

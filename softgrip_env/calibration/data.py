@@ -188,5 +188,5 @@ def read_sweep(path: str | Path) -> Sweep:
         pressure_pa=cols["pressure_pa"],
         tip_disp_m=tip,
         columns=cols,
-        sha256=hashlib.sha256(text.encode()).hexdigest(),
+        sha256=file_sha256(path),
     )

@@ -21,9 +21,9 @@ MuJoCo side
 A small standalone ``MjSpec`` (:class:`PlateRig`): ``n`` copies of the pad's ellipsoid, each on its own
 body on a vertical slide pushed down by a motor with force ``F_k`` onto a plane, without gravity,
 with the gripper scenes' solver options (``discrete`` integrator, Newton, elliptic cones, impratio
-100, the chain's 10 ms timestep). Each pad starts at the analytic deflection and is stepped until it
-is at rest (velocity and force-balance checks, else :class:`PadFitError`); the equilibrium
-penetration is the MuJoCo deflection. The contact law is written in force terms,
+100, the chain's 10 ms timestep). Each pad starts at the analytic deflection and is stepped until its
+contact force balances its load within ``EQUILIBRIUM_RTOL`` (else :class:`PadFitError`); the
+penetration there is the MuJoCo deflection. The contact law is written in force terms,
 ``F = K d(r)^2 r / (dmax^2 (1 - d(r)))`` (:class:`softgrip_env.mjcf.fingertip_pad.FingertipPad`), and the
 rig's ``solref`` is ``K`` times the rig's measured inverse weight, exactly as the gripper builder does.
 
@@ -391,8 +391,12 @@ class PlateRig:
             pen = np.full(len(self.loads_n), np.nan)
             for c in range(d.ncon):
                 con = d.contact[c]
-                k = self._pad_of_geom[int(con.geom[0])] if con.geom[0] in self._pad_of_geom else -1
-                k = self._pad_of_geom[int(con.geom[1])] if k < 0 else k
+                pads = [self._pad_of_geom[int(g)] for g in con.geom if int(g) in self._pad_of_geom]
+                if len(pads) != 1:
+                    raise PadFitError(
+                        f"rig: contact {c} between geoms {tuple(con.geom)} is not between one pad and the plate"
+                    )
+                k = pads[0]
                 mujoco.mj_contactForce(m, d, c, f6)
                 forces[k] += f6[0]
                 pen[k] = -con.dist

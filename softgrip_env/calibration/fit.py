@@ -19,16 +19,26 @@ Contact onset is not a residual of its own: it follows from matching the tip pat
 How
 ---
 ``mujoco.minimize.least_squares`` (box-bounded Gauss-Newton/LM with finite differences) over
-normalised parameters ``x = value / initial value``; each residual evaluation runs all the
-needed simulations at once in one ``mujoco.batch.Batch`` whose simulations each get their own
-``MjModel`` (``set_models``): the parameters that change the model's structure (stiffness, axis
-depth) need a new build, which is cached; gains are written into copies of the model.
+normalised parameters, in up to three stages (see :func:`fit_actuation`), each normalised by its
+own start: the stiffness and ``moment_per_pressure_m3`` as multiples of their value at the
+stage's start, the axis depth in mm, and ``moment_gain_per_rad_m3`` as a fraction of its pole
+``EI / (L p_max)`` (:meth:`ActuationParams.moment_gain_limit_per_rad_m3`) at the same parameter
+set's stiffness, so that every point in the box has a finite bend. A stage's start that lies
+outside its box is clipped into it with a ``RuntimeWarning``, and recorded in
+:attr:`FitResult.start_clipped`.
+
+Each residual evaluation runs all the needed simulations at once in one ``mujoco.batch.Batch``
+whose simulations each get their own ``MjModel`` (``set_models``): the axis depth, and for the
+rod the stiffness (its Young's modulus), change the model's structure and need a new build,
+which is cached; the gains, and for the chain the stiffness (hinge stiffness and damping), are
+written into copies of the built model.
 """
 
 from __future__ import annotations
 
 import copy
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -38,7 +48,7 @@ import numpy as np
 from softgrip_env.calibration.data import Sweep
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
 from softgrip_env.mjcf.builder import build_model
 
 FIT_FIELDS = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3", "neutral_axis_depth_m")
@@ -54,13 +64,19 @@ _MOMENT_FIELDS = ("moment_per_pressure_m3", "moment_gain_per_rad_m3")
 _GAIN_FIELDS = (*_MOMENT_FIELDS, "pressure_time_constant_s")
 """Fields that only change ``actuator_gainprm`` (no rebuild needed)."""
 
-# Bounds as multiples of the initial value, or absolute (SI) for the gain slope and the depth.
+# Bounds of each least-squares stage on the normalised parameters: multiples of the value at the
+# stage's start ("rel"), absolute SI values ("abs"), or fractions r of the gain's pole EI / (L p_max)
+# ("pole"). At full pressure the gain scales the finger's bending stiffness by 1 - r: the box
+# keeps that factor between 1/2 (the bend at most twice the linear one, well clear of the pole at
+# r = 1) and 4.
 _BOUNDS = {
     "bending_stiffness_n_m2": ("rel", 0.05, 20.0),
     "moment_per_pressure_m3": ("rel", 0.05, 20.0),
-    "moment_gain_per_rad_m3": ("abs", -2e-5, 2e-5),
+    "moment_gain_per_rad_m3": ("pole", -3.0, 0.5),
     "neutral_axis_depth_m": ("abs", 0.0005, 0.0110),
 }
+_ABS_SCALE = {"neutral_axis_depth_m": 1e-3}
+"""Unit of the normalised "abs" parameters (SI): the depth is fitted in mm."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -122,7 +138,12 @@ class SimulatedSweep:
 
 @dataclass
 class FitResult:
-    """Outcome of a fit: parameters, per-pressure residuals, timing, solver trace."""
+    """Outcome of a fit: parameters, per-pressure residuals, timing, solver trace.
+
+    ``start_clipped`` lists every parameter whose value at the start of a least-squares stage lay
+    outside that stage's box and was clipped into it: ``{"fields": stage fields, "field": name,
+    "value": SI value, "clipped_to": SI value}``.
+    """
 
     params: ActuationParams
     simulated: list[SimulatedSweep]
@@ -131,6 +152,7 @@ class FitResult:
     objective: float
     initial_objective: float
     trace: list[dict[str, Any]] = field(default_factory=list)
+    start_clipped: list[dict[str, Any]] = field(default_factory=list)
 
 
 class SweepSimulator:
@@ -182,7 +204,7 @@ class SweepSimulator:
         out = []
         for m in self._cache[key]:
             mc = copy.copy(m)
-            for i in range(3):
+            for i in range(self.gripper.n_fingers):
                 a = mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
                 mc.actuator_gainprm[a, 0] = p.moment_per_pressure_m3
                 mc.actuator_gainprm[a, 1] = p.moment_gain_per_rad_m3
@@ -229,7 +251,10 @@ class SweepSimulator:
         b = batch.Batch(base, nsim=len(models), nthread=self.nthread or 0)
         b.set_models(models)
         tip_id = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SITE, names.tip_site(0))
-        act_ids = [mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(3)]
+        act_ids = [
+            mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
+            for i in range(self.gripper.n_fingers)
+        ]
         sid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(0))
         adr = int(base.sensor_adr[sid]) if sid >= 0 else -1
         gid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.gap_sensor(0))
@@ -291,36 +316,47 @@ def residual_vector(
     return np.concatenate(parts)
 
 
-def _to_x(p: ActuationParams, fields: tuple[str, ...], p0: ActuationParams) -> np.ndarray:
-    return np.array([_norm(f, getattr(p, f), getattr(p0, f)) for f in fields])
+def _unit(f: str, stiffness_n_m2: float, p0: ActuationParams, length_m: float) -> float:
+    """SI value of normalised parameter ``f`` = 1 in a stage started at ``p0``, for a parameter set
+    whose bending stiffness is ``stiffness_n_m2``."""
+    kind = _BOUNDS[f][0]
+    if kind == "rel":
+        return getattr(p0, f)
+    if kind == "abs":
+        return _ABS_SCALE[f]
+    return moment_gain_pole_per_rad_m3(stiffness_n_m2, length_m, p0.max_pressure_pa)
 
 
-def _norm(f: str, v: float, v0: float) -> float:
-    return v / v0 if _BOUNDS[f][0] == "rel" else v / _abs_scale(f)
+def _to_x(p: ActuationParams, fields: tuple[str, ...], p0: ActuationParams, length_m: float) -> np.ndarray:
+    return np.array([getattr(p, f) / _unit(f, p.bending_stiffness_n_m2, p0, length_m) for f in fields])
 
 
-def _abs_scale(f: str) -> float:
-    return {"moment_gain_per_rad_m3": 1e-6, "neutral_axis_depth_m": 1e-3}[f]
-
-
-def _from_x(x: np.ndarray, fields: tuple[str, ...], p0: ActuationParams) -> ActuationParams:
-    changes = {}
-    for f, xi in zip(fields, x, strict=True):
-        changes[f] = float(xi * getattr(p0, f)) if _BOUNDS[f][0] == "rel" else float(xi * _abs_scale(f))
-    return p0.replace(**changes)
+def _from_x(x: np.ndarray, fields: tuple[str, ...], p0: ActuationParams, length_m: float) -> ActuationParams:
+    values = dict(zip(fields, (float(v) for v in x), strict=True))
+    stiffness = "bending_stiffness_n_m2"
+    # the pole fraction refers to the stiffness of the same parameter set
+    ei = p0.bending_stiffness_n_m2
+    if stiffness in values:
+        ei = values[stiffness] * _unit(stiffness, ei, p0, length_m)
+    return p0.replace(**{f: v * _unit(f, ei, p0, length_m) for f, v in values.items()})
 
 
 def _bounds(fields: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = [], []
     for f in fields:
         kind, a, b = _BOUNDS[f]
-        lo.append(a if kind == "rel" else a / _abs_scale(f))
-        hi.append(b if kind == "rel" else b / _abs_scale(f))
+        scale = _ABS_SCALE[f] if kind == "abs" else 1.0
+        lo.append(a / scale)
+        hi.append(b / scale)
     return np.array(lo), np.array(hi)
 
 
 def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig, *, progress: bool = True) -> FitResult:
     """Fit ``cfg.fit_fields`` of ``initial`` to ``sweeps`` (see module docstring).
+
+    With free and ball sweeps and the stiffness among several fields, in three stages: (1) the
+    other fields on the rows without contact, (2) one factor on the stiffness and both gains, set
+    by least squares on the contact forces, (3) every field on every row. Otherwise stage 3 only.
 
     Args:
         sweeps: validated sweeps (at least one free sweep or one ball sweep).
@@ -349,6 +385,7 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
     r0 = residual_vector(sweeps, sim.run([initial])[0], cfg)
     current = initial
     trace: list[dict[str, Any]] = []
+    clipped: list[dict[str, Any]] = []
     free = [k for k, s in enumerate(sweeps) if s.case == "free"]
     ball = [k for k, s in enumerate(sweeps) if s.case == "ball" and s.contact_force_n is not None]
     stiffness = "bending_stiffness_n_m2"
@@ -356,12 +393,14 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
         # Stage 1: without gravity, the response before contact depends on the gains only
         # relative to the stiffness, so the other fields are fitted on the rows without contact
         # (tip path and clearance to the ball): cheap and well posed.
-        current, t1 = _least_squares(
+        current, t1, c1 = _least_squares(
             sweeps, sim, cfg, tuple(f for f in fields_ if f != stiffness), current, progress, precontact_only=True
         )
         trace += t1
+        clipped += c1
         # Stage 2: scaling the stiffness and both gains by one factor keeps that response and
-        # scales the contact forces about in proportion: pick the factor by least squares.
+        # scales the contact forces about in proportion: pick the factor by least squares. (It
+        # leaves the gain's fraction of its pole, the normalised parameter, unchanged.)
         run = sim.run([current])[0]
         f_fem = np.concatenate([sweeps[k].contact_force_n for k in ball])
         f_mj = np.concatenate([run[k].contact_force_n for k in ball])
@@ -372,8 +411,9 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
     if progress:
         r2 = residual_vector(sweeps, sim.run([current])[0], cfg)
         print(f"objective before the joint fit: {0.5 * r2 @ r2:.4g}")
-    params, t3 = _least_squares(sweeps, sim, cfg, fields_, current, progress)
+    params, t3, c3 = _least_squares(sweeps, sim, cfg, fields_, current, progress)
     trace += t3
+    clipped += c3
     final = sim.run([params])[0]
     r = residual_vector(sweeps, final, cfg)
     return FitResult(
@@ -384,6 +424,7 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
         objective=float(0.5 * r @ r),
         initial_objective=float(0.5 * r0 @ r0),
         trace=trace,
+        start_clipped=clipped,
     )
 
 
@@ -396,17 +437,44 @@ def _least_squares(
     progress: bool,
     *,
     precontact_only: bool = False,
-) -> tuple[ActuationParams, list[dict[str, Any]]]:
-    """One ``mujoco.minimize.least_squares`` solve of ``fields_`` from ``start``."""
+) -> tuple[ActuationParams, list[dict[str, Any]], list[dict[str, Any]]]:
+    """One ``mujoco.minimize.least_squares`` solve of ``fields_`` from ``start``.
+
+    Returns:
+        The solution, the solver trace, and the parameters whose start lay outside the box and
+        were clipped into it (see :attr:`FitResult.start_clipped`; each also raises a
+        ``RuntimeWarning``).
+    """
     from mujoco import minimize
 
+    length_m = sim.gripper.finger.length_m
+
     def residual(X: np.ndarray) -> np.ndarray:
-        params = [_from_x(X[:, k], fields_, start) for k in range(X.shape[1])]
+        params = [_from_x(X[:, k], fields_, start, length_m) for k in range(X.shape[1])]
         runs = sim.run(params)
         return np.stack([residual_vector(sweeps, r, cfg, precontact_only=precontact_only) for r in runs], axis=1)
 
     lo, hi = _bounds(fields_)
-    x0 = np.clip(_to_x(start, fields_, start), lo, hi)
+    x_start = _to_x(start, fields_, start, length_m)
+    x0 = np.clip(x_start, lo, hi)
+    clipped_start = _from_x(x0, fields_, start, length_m)
+    clipped = []
+    for k in np.flatnonzero(x0 != x_start):
+        f = fields_[k]
+        record = {
+            "fields": list(fields_),
+            "field": f,
+            "value": getattr(start, f),
+            "clipped_to": getattr(clipped_start, f),
+        }
+        warnings.warn(
+            f"fit stage over {list(fields_)}: the start {f}={record['value']!r} lies outside the stage's box "
+            f"(normalised {x_start[k]:.6g}, valid range [{lo[k]:.6g}, {hi[k]:.6g}]); it starts from "
+            f"{record['clipped_to']!r} instead",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        clipped.append(record)
     x, log = minimize.least_squares(
         x0,
         residual,
@@ -418,7 +486,8 @@ def _least_squares(
         x_scale="jac",
         verbose=minimize.Verbosity.ITER if progress else 0,
     )
-    return _from_x(x, fields_, start), [{"fields": list(fields_), "objective": float(t.objective)} for t in log]
+    trace = [{"fields": list(fields_), "objective": float(t.objective)} for t in log]
+    return _from_x(x, fields_, start, length_m), trace, clipped
 
 
 def sweeps_from_simulation(

@@ -3,13 +3,27 @@
 Both finger models apply the chamber pressure ``p`` (Pa) as a bending moment through one
 actuator per finger, with a first-order pressure lag ``tau dp_eff/dt = p_cmd - p_eff``:
 
-``M = (moment_per_pressure_m3 + moment_gain_per_rad_m3 * theta) * p_eff``
+``M = (g0 + g1 theta) p_eff``,   ``g0 = moment_per_pressure_m3``, ``g1 = moment_gain_per_rad_m3``,
 
-where ``theta`` is the actuator's tendon length: the total bend angle of the chain (rad), or
-for the rod the tip couple's lever displacement divided by the last edge length (so it is
-again an angle). This is MuJoCo's ``gaintype="affine"`` gain. The bending stiffness resists
-it: in the chain each of ``n_links`` hinges has stiffness ``bending_stiffness_n_m2 / link
-length``; in the rod it sets the elastic modulus of the box section.
+where ``theta`` is the actuator's tendon length (rad): the total bend angle of the chain (the
+sum of its hinge angles), or for the rod the hinge angle of its rigid tip cap (the tip's bend
+angle). This is MuJoCo's ``gaintype="affine"`` gain, with gain 1 from the tendon to the joints.
+The bending stiffness resists it: in the chain each of ``n_links`` hinges has stiffness
+``bending_stiffness_n_m2 / link length``; in the rod it sets the Young's modulus ``E`` of the
+circular section of radius ``neutral_axis_depth_m`` (``E pi a^4 / 4 = bending_stiffness_n_m2``).
+
+Where the affine gain diverges
+------------------------------
+With no other load the moment is the same along the finger, and both models bend by
+``theta = M L / EI`` over the finger length ``L`` (the chain exactly: each of its ``n`` hinges
+of stiffness ``EI n / L`` carries ``M``; the rod for small bends, and it stiffens at large
+ones). With the affine moment this gives ``theta = g0 p L / (EI - g1 p L)``: the bend stays
+finite over the command range only if
+
+``moment_gain_per_rad_m3 < bending_stiffness_n_m2 / (L * max_pressure_pa)``
+
+(:meth:`ActuationParams.moment_gain_limit_per_rad_m3`). ``ActuationParams`` checks it for the
+default finger length; the builder checks it again for the finger it builds.
 
 Default values: a physical estimate, before calibration
 ----------------------------------------------------------
@@ -39,6 +53,8 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from softgrip_env.geometry.finger import FingerGeometry
+
 FINGER_MODELS = ("chain", "rod")
 """The two reduced finger models behind one interface."""
 
@@ -48,6 +64,13 @@ DEFAULT_MAX_PRESSURE_PA = 60e3
 MAX_PRESSURE_LIMIT_PA = 100e3
 """Largest configurable pressure bound (Pa): soft pneumatic fingers run below 100 kPa gauge."""
 
+DEFAULT_FINGER_LENGTH_M = FingerGeometry().length_m
+"""Length of the default finger (m): the ``L`` that ``ActuationParams`` checks the gain pole with."""
+
+MAX_MOMENT_GAIN_PER_RAD_M3 = 1e-3
+"""Plausibility bound on the magnitude of ``moment_gain_per_rad_m3`` (m^3/rad), the same as on
+``moment_per_pressure_m3``; the pole check (module docstring) bounds it tighter from above."""
+
 
 def _finite(name: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> None:
     ok = isinstance(value, int | float) and math.isfinite(value)
@@ -55,6 +78,13 @@ def _finite(name: str, value: float, lo: float, hi: float, *, lo_open: bool = Fa
     if not ok:
         bracket = "(" if lo_open else "["
         raise ValueError(f"{name}={value!r} is invalid: valid range is {bracket}{lo}, {hi}]")
+
+
+def moment_gain_pole_per_rad_m3(bending_stiffness_n_m2: float, finger_length_m: float, max_pressure_pa: float) -> float:
+    """``moment_gain_per_rad_m3`` at which the affine gain diverges at full pressure (m^3/rad):
+    ``bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)`` (module docstring)."""
+    _finite("finger_length_m", finger_length_m, 0.0, math.inf, lo_open=True)
+    return bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -101,7 +131,8 @@ class ActuationParams:
             raise ValueError(f"finger_model={self.finger_model!r} is invalid: valid values are {FINGER_MODELS}")
         _finite("bending_stiffness_n_m2", self.bending_stiffness_n_m2, 0.0, 100.0, lo_open=True)
         _finite("moment_per_pressure_m3", self.moment_per_pressure_m3, 0.0, 1e-3, lo_open=True)
-        _finite("moment_gain_per_rad_m3", self.moment_gain_per_rad_m3, -1e-3, 1e-3)
+        max_gain = MAX_MOMENT_GAIN_PER_RAD_M3
+        _finite("moment_gain_per_rad_m3", self.moment_gain_per_rad_m3, -max_gain, max_gain)
         _finite("pressure_time_constant_s", self.pressure_time_constant_s, 0.0, 10.0, lo_open=True)
         _finite("damping_ratio", self.damping_ratio, 0.0, 10.0)
         _finite("neutral_axis_depth_m", self.neutral_axis_depth_m, 0.0, 0.025)
@@ -112,8 +143,25 @@ class ActuationParams:
         _finite("contact_width_m", self.contact_width_m, 0.0, 0.1, lo_open=True)
         _finite("friction", self.friction, 0.0, 5.0, lo_open=True)
         _finite("max_pressure_pa", self.max_pressure_pa, 0.0, MAX_PRESSURE_LIMIT_PA, lo_open=True)
-        # The affine gain has a pole where the hinge spring can no longer hold the growing
-        # moment: keep it beyond the commanded range (see mjcf.fingers).
+        self.check_moment_gain(DEFAULT_FINGER_LENGTH_M)
+
+    def moment_gain_limit_per_rad_m3(self, finger_length_m: float) -> float:
+        """The pole of the affine gain for a finger of length ``finger_length_m`` (m), in m^3/rad
+        (:func:`moment_gain_pole_per_rad_m3`): at or above it the bending stiffness no longer holds
+        the moment's growth at full pressure."""
+        return moment_gain_pole_per_rad_m3(self.bending_stiffness_n_m2, finger_length_m, self.max_pressure_pa)
+
+    def check_moment_gain(self, finger_length_m: float) -> None:
+        """Raise ``ValueError`` unless ``moment_gain_per_rad_m3`` lies below the gain's pole for a
+        finger of length ``finger_length_m`` (m), so the bend stays finite up to ``max_pressure_pa``."""
+        limit = self.moment_gain_limit_per_rad_m3(finger_length_m)
+        if not self.moment_gain_per_rad_m3 < limit:
+            raise ValueError(
+                f"moment_gain_per_rad_m3={self.moment_gain_per_rad_m3!r} is invalid: valid range is "
+                f"[{-MAX_MOMENT_GAIN_PER_RAD_M3}, {limit:.6g}) for bending_stiffness_n_m2="
+                f"{self.bending_stiffness_n_m2!r}, max_pressure_pa={self.max_pressure_pa!r} and a finger "
+                f"{finger_length_m!r} m long: at the upper end the bend diverges"
+            )
 
     def replace(self, **changes: Any) -> ActuationParams:
         """A copy with some fields changed (validated)."""

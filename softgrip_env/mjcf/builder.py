@@ -33,6 +33,7 @@ from softgrip_env.mjcf.fingers import (
     add_chain_finger,
     add_link_meshes,
     add_rod_finger,
+    check_n_links,
 )
 from softgrip_env.mjcf.queries import CONFIG_TEXT, config_to_json
 
@@ -95,7 +96,7 @@ def build_spec(
     scene: str = "static_ball",
     actuation: ActuationParams | str | Path | None = None,
     timestep_s: float | None = None,
-    n_links: int = DEFAULT_N_LINKS,
+    n_links: int | None = None,
     fingertip_pad: FingertipPad | None = None,
 ) -> mujoco.MjSpec:
     """The gripper scene as an ``MjSpec`` (see :func:`build_model` for the arguments)."""
@@ -106,7 +107,16 @@ def build_spec(
         raise ValueError(f"finger_model={finger_model!r} is invalid: valid values are {FINGER_MODELS}")
     if scene not in SCENES:
         raise ValueError(f"scene={scene!r} is invalid: valid values are {SCENES}")
+    if finger_model == "rod" and n_links is not None:
+        raise ValueError(
+            f"n_links={n_links!r} is invalid for finger_model='rod': valid value is None (n_links sets the chain's "
+            f"links; the rod has {DEFAULT_N_ROD_EDGES} edges)"
+        )
+    n_segments = (DEFAULT_N_LINKS if n_links is None else n_links) if finger_model == "chain" else DEFAULT_N_ROD_EDGES
+    if finger_model == "chain":
+        check_n_links(n_segments, gripper.finger)
     params = resolve_actuation(actuation, finger_model)
+    params.check_moment_gain(gripper.finger.length_m)
     dt = DEFAULT_TIMESTEP_S[finger_model] if timestep_s is None else float(timestep_s)
     if not (math.isfinite(dt) and 1e-4 <= dt <= 0.02):
         raise ValueError(f"timestep_s={timestep_s!r} is invalid: valid range is [0.0001, 0.02]")
@@ -198,15 +208,15 @@ def build_spec(
         lift.ctrlrange = list(MOUNT_LIFT_RANGE_M)
 
     if finger_model == "chain":
-        add_link_meshes(spec, gripper.finger, n_links)
+        add_link_meshes(spec, gripper.finger, n_segments)
     for i in range(gripper.n_fingers):
         root = gripper.finger_root_m(i) - np.array([0.0, 0.0, gripper.mount_height_m])
         fb = mount.add_body(name=names.finger_body(i), pos=root, quat=gripper.finger_quat(i))
         fb.add_site(name=names.root_site(i), size=[0.001, 0, 0], rgba=[0.2, 0.2, 0.9, 1])
         if finger_model == "chain":
-            add_chain_finger(spec, fb, i, gripper, params, n_links=n_links)
+            add_chain_finger(spec, fb, i, gripper, params, n_links=n_segments)
         else:
-            add_rod_finger(spec, fb, i, gripper, params)
+            add_rod_finger(spec, fb, i, gripper, params, n_edges=n_segments)
     if fingertip_pad is not None:
         from softgrip_env.mjcf.fingertip_pad import add_fingertip_pads
 
@@ -229,7 +239,6 @@ def build_spec(
             gap.reftype = mujoco.mjtObj.mjOBJ_BODY
             gap.refname = names.BALL
             gap.intprm = [1 | 8, 1, 1] + [0] * (len(gap.intprm) - 3)
-    n_segments = n_links if finger_model == "chain" else DEFAULT_N_ROD_EDGES
     spec.add_text(name=CONFIG_TEXT, data=config_to_json(gripper, finger_model, scene, n_segments))
     return spec
 
@@ -241,7 +250,7 @@ def build_model(
     scene: str = "static_ball",
     actuation: ActuationParams | str | Path | None = None,
     timestep_s: float | None = None,
-    n_links: int = DEFAULT_N_LINKS,
+    n_links: int | None = None,
     fingertip_pad: FingertipPad | None = None,
 ) -> mujoco.MjModel:
     """Compile the three-finger gripper scene.
@@ -253,13 +262,21 @@ def build_model(
         actuation: ``ActuationParams``, a path to a fitted JSON file, or None for the default
             fitted file of ``finger_model``.
         timestep_s: physics timestep (s); None uses the finger model's default.
-        n_links: links per chain finger (dimensionless count).
+        n_links: links per chain finger (count, integers 1..``fingers.max_n_links(finger)``);
+            None: ``DEFAULT_N_LINKS``. Only for the chain: the rod has ``DEFAULT_N_ROD_EDGES``
+            edges and refuses any other value than None.
         fingertip_pad: optional fluid-filled fingertip pad on every finger
             (:class:`softgrip_env.mjcf.fingertip_pad.FingertipPad`), None for none.
 
     Returns:
         The compiled ``mujoco.MjModel``. Actuators ``finger<i>_pressure`` take the chamber
         pressure in Pa; sites ``finger<i>_tip`` sit on the tip material point.
+
+    Raises:
+        ValueError: an unknown finger model or scene, a timestep out of range, ``n_links`` out of
+            range or given for the rod, actuation for the other finger model, or a
+            ``moment_gain_per_rad_m3`` at or beyond the gain's pole for this finger's length
+            (:meth:`ActuationParams.check_moment_gain`).
     """
     spec = build_spec(
         gripper,

@@ -7,19 +7,19 @@
     mode. A fixed tendon sums the hinge angles (its length is the total bend angle), and one
     ``general`` actuator on it (``input="pressure"``, ``dyntype="filter"``, ``gaintype="affine"``)
     applies the same moment ``(g0 + g1 * theta) * p`` at every hinge, as a chamber pressure does
-    along the finger. Each link carries its slice of the ribbed mesh as its visual; links are
-    boxes for collision except the last, whose collision shape is the (convex) tip slice with
-    the arched end.
+    along the finger. Each link carries its slice of the ribbed mesh as its visual and collides
+    as a box over the finger's cross-section; the last box ends where the arched end meets the
+    inner face, so the arc's bulge carries no contact.
 
 ``rod``
-    A 1D ``flexcomp`` elastic rod (MuJoCo 4's discrete elastic rod, box section) along the
-    neutral axis, clamped at the root, with stiff edge equality constraints. Its box section is
-    the finger's (height x width), and its Young's modulus is set so that ``E I_section`` equals
-    ``bending_stiffness_n_m2``. The pressure acts as a couple on the last edge through a fixed
-    tendon over the two tip vertices' slide joints towards the axis; the affine gain absorbs the
-    couple's fixed direction. The tip site rides on the last vertex body, offset to the tip
-    material point (the vertex bodies translate only, so the offset keeps its direction; the
-    error this makes is second order in the tip rotation and the calibration absorbs it).
+    A 1D ``flexcomp`` elastic rod (MuJoCo 4's discrete elastic rod) along the neutral axis,
+    clamped at the root, with stiff edge equality constraints. Its section is a circle of radius
+    ``neutral_axis_depth_m`` (so its contact surface is the finger's inner face), and its
+    Young's modulus is set so that ``E pi a^4 / 4`` equals ``bending_stiffness_n_m2``. Its last
+    edge belongs to a rigid tip cap hinged on the second-to-last vertex, which carries the tip's
+    ribbed mesh, a collision box like the chain's last link, and the tip site, so these follow
+    the tip's rotation. The pressure acts as a couple on the cap's hinge through a fixed tendon
+    on that hinge (gain 1: its length is the tip's bend angle, rad).
 
 Both models need ``integrator="discrete"`` (flex elasticity requires it, and it folds the hinge
 springs into the implicit metric so the chain is stable at large steps).
@@ -28,7 +28,6 @@ springs into the implicit metric so the chain is stable at large steps).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import mujoco
@@ -36,6 +35,7 @@ import numpy as np
 
 from softgrip_env.geometry.finger import FingerGeometry, ribbed_mesh
 from softgrip_env.geometry.gripper import GripperGeometry
+from softgrip_env.materials import KE_575_U_DENSITY_KG_M3
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams
 
@@ -47,23 +47,26 @@ DEFAULT_N_LINKS = 6
 """Links in the chain finger. Six reproduce the FEM's free tip curve within the calibration
 tolerance; each extra link costs about 8 % of the step time (scripts/bench_sim.py)."""
 
-ROD_CAP_MESH = "rod_tipcap"
-"""Mesh asset of the rod finger's rigid tip cap (its ribbed slice), shared by the fingers."""
-
 DEFAULT_N_ROD_EDGES = 6
 """Edges in the rod finger (the last one is the rigid tip cap); each extra edge costs about
 15 % of the step time (scripts/bench_sim.py)."""
 
-SILICONE_DENSITY_KG_M3 = 1210.0
-"""KE-575-U silicone (Jo & Ngu 2024)."""
+SILICONE_DENSITY_KG_M3 = KE_575_U_DENSITY_KG_M3
+"""Density of the fingers' KE-575-U silicone (kg/m^3), :data:`softgrip_env.materials.KE_575_U_DENSITY_KG_M3`."""
 
 
-@dataclass(frozen=True)
-class FingerInfo:
-    """What the builder needs to know about a finger it added."""
+def max_n_links(finger: FingerGeometry) -> int:
+    """Most chain links ``finger`` allows: the last link must reach past the start of the arched end,
+    so that its collision box, which ends where the arch meets the inner face, has a length."""
+    arch_m = finger.length_m - float(finger.tip_end_s_m(0.0))
+    return math.ceil(finger.length_m / arch_m) - 1
 
-    moving_bodies: tuple[str, ...]
-    surface_points_local_m: tuple[np.ndarray, ...]
+
+def check_n_links(n_links: object, finger: FingerGeometry) -> None:
+    """Raise ``ValueError`` unless ``n_links`` is an integer in ``1..max_n_links(finger)``."""
+    hi = max_n_links(finger)
+    if not (isinstance(n_links, int) and not isinstance(n_links, bool) and 1 <= n_links <= hi):
+        raise ValueError(f"n_links={n_links!r} is invalid: valid range is integers 1..{hi}")
 
 
 @lru_cache(maxsize=16)
@@ -130,9 +133,10 @@ def add_chain_finger(
     params: ActuationParams,
     *,
     n_links: int = DEFAULT_N_LINKS,
-) -> FingerInfo:
+) -> None:
     """Add finger ``i`` as a hinge chain under ``finger_body`` (whose frame is the finger frame)."""
     g = gripper.finger
+    check_n_links(n_links, g)
     ell = g.length_m / n_links
     a = params.neutral_axis_depth_m
     slices = _link_slices(g, n_links)
@@ -140,7 +144,6 @@ def add_chain_finger(
     k = params.bending_stiffness_n_m2 / ell
     c = _first_mode_damping(k, n_links, mass, g.length_m, params.damping_ratio)
     parent = finger_body
-    bodies, points = [], []
     tendon = spec.add_tendon(name=names.bend_tendon(i))
     for j in range(n_links):
         s0 = j * ell
@@ -148,7 +151,7 @@ def add_chain_finger(
         origin = np.array([-a, 0.0, -s0])
         rel = origin if j == 0 else np.array([0.0, 0.0, -ell])
         body = parent.add_body(name=names.link_body(i, j), pos=rel)
-        verts, faces, m_j, com, inertia = slices[j]
+        _verts, _faces, m_j, com, inertia = slices[j]
         body.explicitinertial = True
         body.mass = m_j
         body.ipos = com - origin
@@ -211,11 +214,8 @@ def add_chain_finger(
                 size=[0.0015, 0, 0],
                 rgba=[0.1, 0.8, 0.1, 1],
             )
-        bodies.append(names.link_body(i, j))
-        points.append(verts - origin)
         parent = body
-    _add_pressure_actuator(spec, i, params, tendon_gain_scale=1.0)
-    return FingerInfo(moving_bodies=tuple(bodies), surface_points_local_m=tuple(points))
+    _add_pressure_actuator(spec, i, params)
 
 
 def add_link_meshes(spec: mujoco.MjSpec, finger: FingerGeometry, n_links: int = DEFAULT_N_LINKS) -> None:
@@ -224,29 +224,35 @@ def add_link_meshes(spec: mujoco.MjSpec, finger: FingerGeometry, n_links: int = 
         spec.add_mesh(name=names.link_mesh(j), uservert=verts.ravel().tolist(), userface=faces.ravel().tolist())
 
 
-def _add_pressure_actuator(spec: mujoco.MjSpec, i: int, params: ActuationParams, *, tendon_gain_scale: float) -> None:
+def _add_pressure_actuator(spec: mujoco.MjSpec, i: int, params: ActuationParams) -> None:
     """One ``general`` actuator on finger ``i``'s bend tendon: ctrl = chamber pressure (Pa).
 
-    ``tendon_gain_scale`` converts the moment coefficients to the tendon's force units (1 for
-    the chain, whose tendon length is an angle; 1/edge length for the rod's tip couple).
+    Both models' bend tendons have length in radians (the chain's summed hinge angles, the rod's
+    tip-cap hinge angle), so the moment coefficients are the affine gain as they stand.
     """
     act = spec.add_actuator(name=names.pressure_actuator(i), target=names.bend_tendon(i))
     act.trntype = mujoco.mjtTrn.mjTRN_TENDON
     act.dyntype = mujoco.mjtDyn.mjDYN_FILTER
     act.dynprm = [params.pressure_time_constant_s] + [0.0] * 9
     act.gaintype = mujoco.mjtGain.mjGAIN_AFFINE
-    act.gainprm = [
-        params.moment_per_pressure_m3 * tendon_gain_scale,
-        params.moment_gain_per_rad_m3 * tendon_gain_scale**2,
-        0.0,
-    ] + [0.0] * 7
+    act.gainprm = [params.moment_per_pressure_m3, params.moment_gain_per_rad_m3, 0.0] + [0.0] * 7
     act.biastype = mujoco.mjtBias.mjBIAS_NONE
     act.ctrllimited = 1
     act.ctrlrange = [0.0, params.max_pressure_pa]
     act.ctrlspec = int(mujoco.mjtCtrlInput.mjINPUT_PRESSURE)
 
 
+def _local(name: str, i: int) -> str:
+    """``name`` (from :mod:`~softgrip_env.mjcf.names`) without finger ``i``'s prefix: its name in the
+    throwaway rod spec, which gets the prefix back when it is attached."""
+    prefix = names.finger_prefix(i)
+    if not name.startswith(prefix):
+        raise ValueError(f"element name {name!r} does not start with finger {i}'s prefix {prefix!r}")
+    return name[len(prefix) :]
+
+
 def _rod_child_spec(
+    i: int,
     points_m: np.ndarray,
     mass_kg: float,
     young_pa: float,
@@ -261,8 +267,9 @@ def _rod_child_spec(
     fr = params.friction
     solref = " ".join(f"{v:.9g}" for v in params.solref)
     solimp = " ".join(f"{v:.9g}" for v in params.solimp)
-    xml = f"""<mujoco><worldbody><body name="rodbase">
-  <flexcomp name="rod" type="direct" dim="1" mass="{mass_kg:.9g}" point="{pts}" element="{elements}" {flex_attrs}
+    base, flex = _local(names.rod_base_body(i), i), _local(names.rod_flex(i), i)
+    xml = f"""<mujoco><worldbody><body name="{base}">
+  <flexcomp name="{flex}" type="direct" dim="1" mass="{mass_kg:.9g}" point="{pts}" element="{elements}" {flex_attrs}
             rgba="0.93 0.93 0.88 1">
     <elasticity young="{young_pa:.9g}" poisson="0.45" damping="{damping_s:.9g}" {section_attrs}/>
     <edge equality="true" solref="0.001 1"/>
@@ -282,7 +289,7 @@ def add_rod_finger(
     params: ActuationParams,
     *,
     n_edges: int = DEFAULT_N_ROD_EDGES,
-) -> FingerInfo:
+) -> None:
     """Add finger ``i`` as a 1D flex rod whose last edge is a rigid tip cap, under ``finger_body``.
 
     The rod runs along the neutral axis (``x = -neutral_axis_depth_m``) from one clamped edge
@@ -298,8 +305,10 @@ def add_rod_finger(
     a = params.neutral_axis_depth_m
     if not 0.0 < a < g.height_m / 2:
         raise ValueError(f"neutral_axis_depth_m={a} is invalid for the rod model: valid range is (0, {g.height_m / 2})")
+    if not (isinstance(n_edges, int) and not isinstance(n_edges, bool) and 2 <= n_edges <= max_n_links(g)):
+        raise ValueError(f"n_edges={n_edges!r} is invalid: valid range is integers 2..{max_n_links(g)}")
     edge = g.length_m / n_edges
-    prefix = f"finger{i}_"
+    prefix = names.finger_prefix(i)
     slices = _link_slices(g, n_edges)
     cap_verts, cap_faces, cap_mass, cap_com, cap_inertia = slices[-1]
     rod_mass = sum(s[2] for s in slices[:-1])
@@ -313,11 +322,12 @@ def add_rod_finger(
     damping_s = 2.0 * params.damping_ratio / omega1  # stiffness-proportional damping of mode 1
     # flexcomp gives every point mass/n_points; the free vertex bodies 2..n_points-2 carry the rod's mass
     flex_mass = rod_mass / (n_points - 3) * n_points
-    child = _rod_child_spec(points, flex_mass, young, damping_s, 'section="circle"', f'radius="{a:.9g}"', params)
+    child = _rod_child_spec(i, points, flex_mass, young, damping_s, 'section="circle"', f'radius="{a:.9g}"', params)
     # In the throwaway spec, move the last vertex from its point body onto a rigid cap hinged
     # on the previous vertex, then drop the point body (names get the finger prefix on attach).
     origin = points[-2]
-    cap = child.body(f"rod_{n_points - 2}").add_body(name="tipcap")
+    cap_name = _local(names.rod_cap_body(i), i)
+    cap = child.body(_local(names.rod_vertex_body(i, n_points - 2), i)).add_body(name=cap_name)
     cap.explicitinertial = True
     cap.mass = cap_mass
     cap.ipos = cap_com - origin
@@ -329,28 +339,30 @@ def add_rod_finger(
         cap_inertia[0, 2],
         cap_inertia[1, 2],
     ]
-    cap.add_joint(name=f"hinge{0}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], armature=1e-7)
+    cap.add_joint(name=_local(names.hinge(i, 0), i), type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], armature=1e-7)
     flex = child.flexes[0]
     vertbody = list(flex.vertbody)
-    vertbody[-1] = "tipcap"
+    vertbody[-1] = cap_name
     flex.vertbody = vertbody
     vert = np.array(flex.vert, dtype=float).reshape(-1, 3)
     vert[-1] = points[-1] - origin
     flex.vert = vert.ravel().tolist()
-    child.delete(child.body(f"rod_{n_points - 1}"))
-    cap.add_site(name="tip", pos=g.tip_point_m - origin, size=[0.0015, 0, 0], rgba=[0.1, 0.8, 0.1, 1])
+    child.delete(child.body(_local(names.rod_vertex_body(i, n_points - 1), i)))
+    tip = _local(names.tip_site(i), i)
+    cap.add_site(name=tip, pos=g.tip_point_m - origin, size=[0.0015, 0, 0], rgba=[0.1, 0.8, 0.1, 1])
     # flexcomp leaves its vertex slide joints and its edge equality unnamed; name them so every
     # element has a name
     for eq in child.equalities:
-        eq.name = "rod_edges"
+        eq.name = _local(names.rod_edge_equality(i), i)
     for k in range(2, n_points - 1):
-        for joint, axis in zip(child.body(f"rod_{k}").joints, "xyz", strict=True):
-            joint.name = f"rod_{k}_{axis}"
+        for joint, axis in zip(child.body(_local(names.rod_vertex_body(i, k), i)).joints, "xyz", strict=True):
+            joint.name = _local(names.rod_vertex_joint(i, k, axis), i)
     frame = finger_body.add_frame()
-    frame.attach_body(child.body("rodbase"), prefix, "")
+    frame.attach_body(child.body(_local(names.rod_base_body(i), i)), prefix, "")
     # attach_body carries only the rod's subtree: recreate the per-edge twist bodies at world level
+    twist_prefix = f"{_local(names.rod_flex(i), i)}_twist"  # flexcomp names them <flex>_twist...
     for b in child.worldbody.bodies:
-        if b.name.startswith("rod_twist"):
+        if b.name.startswith(twist_prefix):
             # Each twist joint turns one edge's material frame about the rod axis. flexcomp gives
             # it the thin rod's polar inertia; the finger's own section (W x H) is what twists,
             # so use rho * J_polar * edge, which also keeps the effective-metric solve well
@@ -366,12 +378,12 @@ def add_rod_finger(
             )
             for j in b.joints:
                 nb.add_joint(name=prefix + j.name, type=j.type, axis=j.axis)
-    if spec.mesh(ROD_CAP_MESH) is None:
-        spec.add_mesh(name=ROD_CAP_MESH, uservert=cap_verts.ravel().tolist(), userface=cap_faces.ravel().tolist())
+    if spec.mesh(names.ROD_CAP_MESH) is None:
+        spec.add_mesh(name=names.ROD_CAP_MESH, uservert=cap_verts.ravel().tolist(), userface=cap_faces.ravel().tolist())
     # the cap's collision box spans the finger's section like the chain's last link, so the tip
     # block, not only the thin rod, meets the object
     s_len = float(g.tip_end_s_m(0.0)) - (g.length_m - edge)
-    spec.body(rod_cap_body(i)).add_geom(
+    spec.body(names.rod_cap_body(i)).add_geom(
         name=names.link_geom(i, n_edges - 1),
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[g.height_m / 2, g.width_m / 2, s_len / 2],
@@ -387,10 +399,10 @@ def add_rod_finger(
         density=0,
         rgba=[0.9, 0.5, 0.2, 0.3],
     )
-    spec.body(rod_cap_body(i)).add_geom(
-        name=rod_cap_visual(i),
+    spec.body(names.rod_cap_body(i)).add_geom(
+        name=names.rod_cap_visual(i),
         type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=ROD_CAP_MESH,
+        meshname=names.ROD_CAP_MESH,
         pos=-origin,
         contype=0,
         conaffinity=0,
@@ -400,16 +412,4 @@ def add_rod_finger(
     )
     tendon = spec.add_tendon(name=names.bend_tendon(i))
     tendon.wrap_joint(names.hinge(i, 0), 1.0)
-    _add_pressure_actuator(spec, i, params, tendon_gain_scale=1.0)
-    moving = tuple(f"{prefix}rod_{k}" for k in range(2, n_points - 1)) + (rod_cap_body(i),)
-    pts_local = tuple(np.zeros((1, 3)) for _ in range(2, n_points - 1)) + (cap_verts - origin,)
-    return FingerInfo(moving_bodies=moving, surface_points_local_m=pts_local)
-
-
-def rod_cap_body(i: int) -> str:
-    """Rigid tip cap of rod finger ``i``."""
-    return f"finger{i}_tipcap"
-
-
-def rod_cap_visual(i: int) -> str:
-    return f"finger{i}_tipcap_visual"
+    _add_pressure_actuator(spec, i, params)

@@ -71,7 +71,7 @@ import numpy as np
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import FINGER_MODELS
-from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE, SILICONE_DENSITY_KG_M3, rod_cap_body
+from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE, SILICONE_DENSITY_KG_M3
 from softgrip_env.units import MM
 
 FILE_FORMAT = "softgrip_env fitted fingertip pad v1"
@@ -95,20 +95,6 @@ DEFAULT_LENGTH_M = 20.0 * MM
 
 PROBE_RADIUS_M = 5.0 * MM
 """Radius of the temporary sphere that touches each pad while its inverse weight is measured (m)."""
-
-
-def pad_geom(i: int) -> str:
-    """Collision geom of finger ``i``'s fingertip pad."""
-    return f"finger{i}_pad"
-
-
-def pad_visual(i: int) -> str:
-    """Visual geom of finger ``i``'s fingertip pad."""
-    return f"finger{i}_pad_visual"
-
-
-def _probe_geom(i: int) -> str:
-    return f"finger{i}_pad_probe"
 
 
 def _check_range(name: str, value: Any, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> None:
@@ -364,7 +350,7 @@ def _tip_body(spec: mujoco.MjSpec, i: int, finger_model: str) -> mujoco.MjsBody:
             j += 1
         body = spec.body(names.link_body(i, j))
     else:
-        body = spec.body(rod_cap_body(i))
+        body = spec.body(names.rod_cap_body(i))
     if body is None:
         raise ValueError(f"finger {i} has no tip body in this spec: add the {finger_model} fingers before the pads")
     return body
@@ -452,7 +438,7 @@ def add_fingertip_pads(spec: mujoco.MjSpec, gripper: GripperGeometry, pad: Finge
             )
         cover = np.array([face_x, 0.0, float(box.pos[2])])
         geom = body.add_geom(
-            name=pad_geom(i),
+            name=names.pad_geom(i),
             type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
             size=[pad.inflated_depth_m, pad.length_m / 2, pad.radius_m],
             pos=cover,
@@ -468,7 +454,7 @@ def add_fingertip_pads(spec: mujoco.MjSpec, gripper: GripperGeometry, pad: Finge
             rgba=[0.2, 0.6, 0.9, 0.3],
         )
         body.add_geom(
-            name=pad_visual(i),
+            name=names.pad_visual(i),
             type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
             size=[pad.inflated_depth_m, pad.length_m / 2, pad.radius_m],
             pos=cover,
@@ -509,7 +495,7 @@ def _probe_inverse_weights(
         centre = gripper.finger_root_m(i) + rot @ (crown + np.array([PROBE_RADIUS_M - depth, 0.0, 0.0]))
         probes.append(
             partner.add_geom(
-                name=_probe_geom(i),
+                name=names.pad_probe_geom(i),
                 type=mujoco.mjtGeom.mjGEOM_SPHERE,
                 size=[PROBE_RADIUS_M, 0.0, 0.0],
                 pos=centre - origin,
@@ -525,12 +511,12 @@ def _probe_inverse_weights(
         mujoco.mj_forward(model, data)
         weights = []
         for i in range(len(crowns_finger)):
-            g_pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, pad_geom(i))
-            g_probe = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, _probe_geom(i))
+            g_pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.pad_geom(i))
+            g_probe = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.pad_probe_geom(i))
             found = [k for k in range(data.ncon) if set(data.contact[k].geom) == {g_pad, g_probe}]
             if len(found) != 1:
                 raise RuntimeError(
-                    f"the probe contact with {pad_geom(i)!r} did not form ({len(found)} contacts): the tip body "
+                    f"the probe contact with {names.pad_geom(i)!r} did not form ({len(found)} contacts): the tip body "
                     "is not where softgrip_env.mjcf.fingers puts it at qpos0"
                 )
             weights.append(contact_inverse_weight(model, data, found[0]))

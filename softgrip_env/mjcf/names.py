@@ -26,6 +26,11 @@ def finger_body(i: int) -> str:
     return f"finger{i}"
 
 
+def finger_prefix(i: int) -> str:
+    """Prefix of every element name of finger ``i`` (the rod's elements get it when they are attached)."""
+    return f"{finger_body(i)}_"
+
+
 def link_body(i: int, j: int) -> str:
     return f"finger{i}_link{j}"
 
@@ -65,6 +70,55 @@ def root_site(i: int) -> str:
 def rod_flex(i: int) -> str:
     """Name of finger ``i``'s flexcomp in the rod model."""
     return f"finger{i}_rod"
+
+
+def rod_base_body(i: int) -> str:
+    """Body of rod finger ``i`` that holds the flexcomp and its two pinned vertices (fixed to the finger frame)."""
+    return f"finger{i}_rodbase"
+
+
+def rod_vertex_body(i: int, k: int) -> str:
+    """Body of vertex ``k`` of rod finger ``i`` (flexcomp names them ``<flex>_<k>``)."""
+    return f"{rod_flex(i)}_{k}"
+
+
+def rod_vertex_joint(i: int, k: int, axis: str) -> str:
+    """Slide joint of vertex ``k`` of rod finger ``i`` along ``axis`` (``"x"``, ``"y"`` or ``"z"``)."""
+    return f"{rod_vertex_body(i, k)}_{axis}"
+
+
+def rod_edge_equality(i: int) -> str:
+    """Edge-length equality constraint of rod finger ``i``."""
+    return f"{rod_flex(i)}_edges"
+
+
+def rod_cap_body(i: int) -> str:
+    """Rigid tip cap of rod finger ``i``."""
+    return f"finger{i}_tipcap"
+
+
+def rod_cap_visual(i: int) -> str:
+    """Visual geom (the tip's ribbed mesh) of rod finger ``i``'s tip cap."""
+    return f"finger{i}_tipcap_visual"
+
+
+ROD_CAP_MESH = "rod_tipcap"
+"""Mesh asset of the rod finger's rigid tip cap (its ribbed slice), shared by the fingers."""
+
+
+def pad_geom(i: int) -> str:
+    """Collision geom of finger ``i``'s fingertip pad."""
+    return f"finger{i}_pad"
+
+
+def pad_visual(i: int) -> str:
+    """Visual geom of finger ``i``'s fingertip pad."""
+    return f"finger{i}_pad_visual"
+
+
+def pad_probe_geom(i: int) -> str:
+    """Temporary sphere that touches finger ``i``'s pad while the builder measures its inverse weight."""
+    return f"finger{i}_pad_probe"
 
 
 def link_mesh(j: int) -> str:

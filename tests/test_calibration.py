@@ -127,7 +127,7 @@ def _recover(finger_model):
 
 def test_fit_recovers_the_parameters_that_made_a_synthetic_chain_sweep_within_1_percent():
     """Sweeps simulated with known stiffness, gains and axis depth (free + two ball spacings) are
-    fitted from the physical estimate; every parameter comes back within 1 % (the issue's bar)."""
+    fitted from the physical estimate; every parameter comes back within 1 %."""
     _recover("chain")
 
 

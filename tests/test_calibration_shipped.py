@@ -33,7 +33,7 @@ def simulated(request, sweeps):
 
 
 def test_free_tip_matches_the_fem_within_2_percent_of_its_60_kpa_value(sweeps, simulated):
-    """Issue acceptance: |MuJoCo - FEM| <= 2 % of the FEM's 60 kPa tip displacement at every one
+    """|MuJoCo - FEM| <= 2 % of the FEM's 60 kPa tip displacement at every one
     of the 12 pressures, for both in-plane components (dx towards the axis, dz up). Both sides
     without gravity, as the FEM has none."""
     fm, sim = simulated
@@ -44,7 +44,7 @@ def test_free_tip_matches_the_fem_within_2_percent_of_its_60_kpa_value(sweeps, s
 
 
 def test_contact_onset_lies_in_the_same_5_kpa_bracket_as_the_fem(sweeps, simulated):
-    """Issue acceptance: with 5 kPa steps, the first pressure with finger-ball contact is the
+    """With 5 kPa steps, the first pressure with finger-ball contact is the
     same for the calibrated model and the FEM at RS 30, 35 and 40 mm."""
     fm, sim = simulated
     for s, m in zip(sweeps[1:], sim[1:], strict=True):

@@ -149,8 +149,9 @@ def test_unknown_surrogate_quantity_is_named_with_the_valid_ones():
 
 
 def test_fit_box_keeps_the_gain_below_its_pole_at_every_corner():
-    """The fit's normalised gain is a fraction of the pole EI / (L p_max) of the same parameter set,
-    so every corner of the box, the softest stiffness with the largest gain included, builds."""
+    """The fit's normalised gain is a fraction of the pole EI / (L p_max) at the stage start's
+    stiffness, and a trial that softens the finger holds the gain below its own pole, so every
+    corner of the box, the softest stiffness with the largest gain included, builds."""
     start = ActuationParams()
     lo, hi = fit._bounds(FIT_FIELDS)
     length_m = GripperGeometry().finger.length_m

@@ -22,8 +22,10 @@ How
 normalised parameters, in up to three stages (see :func:`fit_actuation`), each normalised by its
 own start: the stiffness and ``moment_per_pressure_m3`` as multiples of their value at the
 stage's start, the axis depth in mm, and ``moment_gain_per_rad_m3`` as a fraction of its pole
-``EI / (L p_max)`` (:meth:`ActuationParams.moment_gain_limit_per_rad_m3`) at the same parameter
-set's stiffness, so that every point in the box has a finite bend. A stage's start that lies
+``EI / (L p_max)`` (:meth:`ActuationParams.moment_gain_limit_per_rad_m3`) at the stage start's
+stiffness (a fixed scale, so the stiffness and the gain stay separate directions); a trial point
+that softens the finger below its gain's pole holds the gain at 3/4 of that pole, so that every
+point in the box, the softest finger with the largest gain included, has a finite bend. A stage's start that lies
 outside its box is clipped into it with a ``RuntimeWarning``, and recorded in
 :attr:`FitResult.start_clipped`.
 
@@ -66,9 +68,10 @@ _GAIN_FIELDS = (*_MOMENT_FIELDS, "pressure_time_constant_s")
 
 # Bounds of each least-squares stage on the normalised parameters: multiples of the value at the
 # stage's start ("rel"), absolute SI values ("abs"), or fractions r of the gain's pole EI / (L p_max)
-# ("pole"). At full pressure the gain scales the finger's bending stiffness by 1 - r: the box
-# keeps that factor between 1/2 (the bend at most twice the linear one, well clear of the pole at
-# r = 1) and 4.
+# ("pole", at the stage start's stiffness). At full pressure the gain scales the finger's bending
+# stiffness by 1 - r: at the start's stiffness the box keeps that factor between 1/2 (the bend at
+# most twice the linear one, well clear of the pole at r = 1) and 4; a softer trial stiffness is
+# guarded in _from_x.
 _BOUNDS = {
     "bending_stiffness_n_m2": ("rel", 0.05, 20.0),
     "moment_per_pressure_m3": ("rel", 0.05, 20.0),
@@ -328,17 +331,26 @@ def _unit(f: str, stiffness_n_m2: float, p0: ActuationParams, length_m: float) -
 
 
 def _to_x(p: ActuationParams, fields: tuple[str, ...], p0: ActuationParams, length_m: float) -> np.ndarray:
-    return np.array([getattr(p, f) / _unit(f, p.bending_stiffness_n_m2, p0, length_m) for f in fields])
+    return np.array([getattr(p, f) / _unit(f, p0.bending_stiffness_n_m2, p0, length_m) for f in fields])
+
+
+_POLE_GUARD = 0.75
+"""Largest fraction of its own pole a trial gain may reach (see :func:`_from_x`)."""
 
 
 def _from_x(x: np.ndarray, fields: tuple[str, ...], p0: ActuationParams, length_m: float) -> ActuationParams:
-    values = dict(zip(fields, (float(v) for v in x), strict=True))
-    stiffness = "bending_stiffness_n_m2"
-    # the pole fraction refers to the stiffness of the same parameter set
+    # every unit is fixed at the stage's start (the gain's pole at the start's stiffness): a linear
+    # map, so the stiffness and the gain stay separate directions for the least squares
     ei = p0.bending_stiffness_n_m2
-    if stiffness in values:
-        ei = values[stiffness] * _unit(stiffness, ei, p0, length_m)
-    return p0.replace(**{f: v * _unit(f, ei, p0, length_m) for f, v in values.items()})
+    values = {f: float(v) * _unit(f, ei, p0, length_m) for f, v in zip(fields, x, strict=True)}
+    gain = "moment_gain_per_rad_m3"
+    if gain in values:
+        # a box cannot follow the pole, which moves with the trial stiffness: a trial that softens
+        # the finger below its gain's pole is held at _POLE_GUARD of it, so that every point builds
+        stiffness = values.get("bending_stiffness_n_m2", ei)
+        limit = _POLE_GUARD * moment_gain_pole_per_rad_m3(stiffness, length_m, p0.max_pressure_pa)
+        values[gain] = min(values[gain], limit)
+    return p0.replace(**values)
 
 
 def _bounds(fields: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:

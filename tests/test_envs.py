@@ -130,12 +130,14 @@ def test_control_period_must_be_an_integer_multiple_of_the_physics_step():
 
 
 def test_default_physics_step_divides_the_control_period_for_both_finger_models():
-    """None picks the largest step no longer than the model's default: chain 2 x 10 ms, rod 3 x 6.67 ms."""
-    chain = gym.make("SoftGrip/StaticBall-v0").unwrapped
-    rod = gym.make("SoftGrip/StaticBall-v0", finger_model="rod").unwrapped
-    assert (chain.n_substeps, chain.sim_dt_s) == (2, 0.01)
-    assert rod.n_substeps == 3 and rod.sim_dt_s == pytest.approx(0.02 / 3, rel=1e-12)
-    assert rod.model.opt.timestep == pytest.approx(0.02 / 3, rel=1e-12)
+    """None picks the largest step no longer than the model's default (10 ms for both): 2 x 10 ms at
+    the default 20 ms control period, 3 x 8.33 ms at 25 ms."""
+    for fm in ("chain", "rod"):
+        env = gym.make("SoftGrip/StaticBall-v0", finger_model=fm).unwrapped
+        assert (env.n_substeps, env.sim_dt_s) == (2, 0.01)
+        env = gym.make("SoftGrip/StaticBall-v0", finger_model=fm, ctrl_dt_s=0.025).unwrapped
+        assert env.n_substeps == 3 and env.sim_dt_s == pytest.approx(0.025 / 3, rel=1e-12)
+        assert env.model.opt.timestep == pytest.approx(0.025 / 3, rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -692,7 +694,7 @@ def test_mujoco_model_of_an_env_is_the_builders_scene_plus_the_env_sensors():
 # ---------------------------------------------------------------------------------------- rod fingers
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gymnasium_env_checker_passes_for_the_rod_finger_model(env_id):
-    """The same checks with the 1D flex rod fingers (3 physics steps of 6.67 ms per control step)."""
+    """The same checks with the 1D flex rod fingers (2 physics steps of 10 ms per control step)."""
     env = gym.make(env_id, finger_model="rod")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -142,11 +142,10 @@ def test_every_pad_presses_the_ball_when_the_fingers_close(finger_model, pad):
 def test_grasp_force_follows_the_fitted_law_up_to_the_inverse_weight_drift(finger_model, pad):
     """In the 50 kPa static grasp the pad-ball force equals the fitted law at the contact's
     penetration, scaled by MuJoCo's inverse weight at qpos0 (where the builder measured it) over
-    the one in the grasp. Tolerance: that ratio's distance from 1 (its drift with the finger's
-    configuration, measured here) plus 0.2 % for the grasp not being exactly at rest after 2 s. The
-    drift itself must stay below 7.5 %: calibration/fingertip_pad.md measures at most 7.3 % (chain,
-    60 kPa, 20 kPa pad), and a larger one would mean the qpos0 measurement no longer stands for
-    the grasp."""
+    the one in the grasp (measured here), within 0.2 % for the grasp not being exactly at rest
+    after 2 s. The inverse weight's drift from qpos0 must stay below 7.5 %: calibration/fingertip_pad.md
+    measures at most 5.0 % (rod, 60 kPa, 20 kPa pad), and a larger one would mean the qpos0
+    measurement no longer stands for the grasp."""
     m = build_model(finger_model=finger_model, scene="static_ball", fingertip_pad=pad)
     data, q = _hold(m, GRASP_PRESSURE_PA)
     for i, force, pen, k in _pad_ball_contacts(m, data, q):
@@ -154,7 +153,7 @@ def test_grasp_force_follows_the_fitted_law_up_to_the_inverse_weight_drift(finge
         drift = contact_inverse_weight(m, data, k) / weight_qpos0 - 1.0
         assert abs(drift) < MAX_INVERSE_WEIGHT_DRIFT
         law = float(pad.static_force_n(pen))
-        assert force == pytest.approx(law, rel=abs(drift) + 2e-3)
+        assert force == pytest.approx(law / (1.0 + drift), rel=2e-3)
 
 
 @pytest.mark.parametrize("p1_pa", SHIPPED_INITIAL_PRESSURES_PA)

@@ -2,7 +2,7 @@
 <mujoco model="softgrip_rod_static_ball">
   <compiler angle="radian"/>
 
-  <option timestep="0.008" impratio="100" tolerance="1e-05" integrator="discrete" cone="elliptic" iterations="50"/>
+  <option timestep="0.01" impratio="100" tolerance="1e-05" integrator="discrete" cone="elliptic" iterations="50"/>
 
   <statistic extent="0.25" center="0 0 0.15"/>
 

@@ -113,6 +113,23 @@ def _link_slices(finger: FingerGeometry, n_links: int) -> tuple:
     return tuple(out)
 
 
+def _collision_geom_attrs(params: ActuationParams) -> dict:
+    """Attributes every finger collision geom shares: collision bits, contact parameters (condim 4,
+    torsional and rolling friction), priority over the object's, hidden group, massless."""
+    return dict(
+        contype=FINGER_CONTYPE,
+        conaffinity=FINGER_CONAFFINITY,
+        condim=4,
+        friction=[params.friction, 0.005, 0.0001],
+        solref=list(params.solref),
+        solimp=list(params.solimp),
+        priority=1,
+        group=3,
+        density=0,
+        rgba=[0.9, 0.5, 0.2, 0.3],
+    )
+
+
 def _first_mode_damping(stiffness_n_m_rad: float, n_links: int, mass_kg: float, length_m: float, ratio: float) -> float:
     """Hinge damping (N m s/rad) giving ``ratio`` of critical damping in the first bending mode.
 
@@ -185,16 +202,7 @@ def add_chain_finger(
         )
         geom_kw = dict(
             name=names.link_geom(i, j),
-            contype=FINGER_CONTYPE,
-            conaffinity=FINGER_CONAFFINITY,
-            condim=4,
-            friction=[params.friction, 0.005, 0.0001],
-            solref=list(params.solref),
-            solimp=list(params.solimp),
-            group=3,
-            density=0,
-            rgba=[0.9, 0.5, 0.2, 0.3],
-            priority=1,
+            **_collision_geom_attrs(params),
         )
         # box over the link's cross-section, x from the inner face (0) to the rib tops (-H). The
         # last box ends where the arched end meets the inner face, so the inner face, which is
@@ -388,16 +396,7 @@ def add_rod_finger(
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[g.height_m / 2, g.width_m / 2, s_len / 2],
         pos=[a - g.height_m / 2, 0, -s_len / 2],
-        contype=FINGER_CONTYPE,
-        conaffinity=FINGER_CONAFFINITY,
-        condim=4,
-        friction=[params.friction, 0.005, 0.0001],
-        solref=list(params.solref),
-        solimp=list(params.solimp),
-        priority=1,
-        group=3,
-        density=0,
-        rgba=[0.9, 0.5, 0.2, 0.3],
+        **_collision_geom_attrs(params),
     )
     spec.body(names.rod_cap_body(i)).add_geom(
         name=names.rod_cap_visual(i),

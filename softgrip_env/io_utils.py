@@ -70,3 +70,11 @@ class AtomicOutput:
             os.replace(self.tmp, self.path)
         elif self.tmp.exists():
             self.tmp.unlink()
+
+
+def atomic_save_png(fig: Any, path: str | os.PathLike, *, dpi: int = 110) -> Path:
+    """Save a matplotlib figure as PNG atomically (the figure stays open: closing a pyplot figure
+    is the caller's business)."""
+    with AtomicOutput(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    return Path(path)

@@ -1,7 +1,7 @@
 """``softgrip calibrate``: fit a finger model's actuation to sweep files and write a fitted-parameter file.
 
     softgrip calibrate --sweep calibration/fem_sweeps/free.csv --sweep calibration/fem_sweeps/ball_rs30.csv \\
-        --finger-model chain --out calibration/fitted/chain_v1.json
+        --finger-model chain --out my_fit/chain.json
 
 The fitted file holds the parameters (SI), the residual at every pressure of every sweep, the
 fit time, the sweep files' SHA-256 and the package version, and the stress surrogates fitted on
@@ -24,7 +24,7 @@ from softgrip_env import __version__, units
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
 from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
-from softgrip_env.io_utils import AtomicOutput, atomic_write_json
+from softgrip_env.io_utils import atomic_save_png, atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams
 
 
@@ -102,8 +102,7 @@ def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: s
     axes[2].legend(fontsize=7)
     fig.suptitle(f"{finger_model} finger fitted to sweeps (markers: sweep, lines: MuJoCo)")
     fig.tight_layout()
-    with AtomicOutput(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+    atomic_save_png(fig, path, dpi=110)
     plt.close(fig)
     return path
 

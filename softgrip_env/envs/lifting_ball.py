@@ -157,7 +157,8 @@ class LiftingBallEnv(SoftGripEnv):
     - `ball_position_noise_m` (float, 0.001): half-width of the ball's reset offset (m).
 
     ## Version History
-    - v0: initial version, on the FEM-calibrated fingers (`chain_v1.json`, `rod_v1.json`): a
+    - v0: initial version, on the FEM-calibrated fingers
+      (`chain_v2.json`, `rod_v2.json`; 10 ms physics steps for both): a
       100 kg/m^3 foam ball by default (the paper's steel ball, which these fingers cannot lift
       under gravity, with `ball_density_kg_m3=7850`), the ball 46 mm below the mounting face,
       the grip target derived from the ball's weight (it was a fixed 2 N, set for the steel ball

@@ -161,7 +161,8 @@ class StaticBallEnv(SoftGripEnv):
       file has surrogates).
 
     ## Version History
-    - v0: initial version, on the FEM-calibrated fingers (`chain_v1.json`, `rod_v1.json`): ball
+    - v0: initial version, on the FEM-calibrated fingers
+      (`chain_v2.json`, `rod_v2.json`; 10 ms physics steps for both): ball
       centre 46 mm below the mounting face, grip target 0.30 N per finger (it was 1 N for the
       uncalibrated physical-estimate fingers, which pressed several times harder), stresses from
       the fitted surrogates (`stress_info`), `contact_force_net_n` in `info`.

@@ -28,7 +28,7 @@ from softgrip_env.analytical.fluid_finger import (
     solve_load_sweep,
 )
 from softgrip_env.experiments.manifest import write_manifest
-from softgrip_env.io_utils import AtomicOutput, atomic_write_text
+from softgrip_env.io_utils import atomic_save_png, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 PAPER_INITIAL_PRESSURES_PA = (0.0, 0.005 * MPA, 0.01 * MPA, 0.02 * MPA)
@@ -217,8 +217,7 @@ def plot_fingertip_figures(study: FingertipStudy, out_dir: str | os.PathLike) ->
         ax.grid(True, alpha=0.3)
         ax.legend(title="initial pressure", fontsize=8, title_fontsize=8)
         path = out_dir / FIGURE_NAMES[key]
-        with AtomicOutput(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=150)
+        atomic_save_png(fig, path, dpi=150)
         paths[key] = path
     return paths
 

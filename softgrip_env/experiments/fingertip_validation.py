@@ -36,7 +36,7 @@ from softgrip_env.fem.plane_strain_fingertip import (
     solve_fingertip_fem,
     yeoh_with_plane_strain_modulus,
 )
-from softgrip_env.io_utils import AtomicOutput, atomic_write_text
+from softgrip_env.io_utils import atomic_save_png, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 DEFAULT_OUT_DIR = Path("outputs") / "fingertip_validation"
@@ -290,8 +290,7 @@ def plot_validation(v: FingertipValidation, path: str | os.PathLike) -> Path:
         ax.grid(True, alpha=0.3)
         ax.set_xlim(left=0.0)
     path = Path(path)
-    with AtomicOutput(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=150)
+    atomic_save_png(fig, path, dpi=150)
     return path
 
 

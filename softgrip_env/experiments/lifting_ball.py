@@ -52,7 +52,7 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
-from softgrip_env.io_utils import AtomicOutput, atomic_write_json, atomic_write_text
+from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -376,8 +376,7 @@ def plot_lift(results: list[LiftResult], path: Path) -> Path:
     c = base.config
     fig.suptitle(f"Lifting ball: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, {c.finger_model}")
     fig.tight_layout()
-    with AtomicOutput(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+    atomic_save_png(fig, path, dpi=110)
     plt.close(fig)
     return path
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
-from softgrip_env.io_utils import AtomicOutput, atomic_write_text
+from softgrip_env.io_utils import atomic_save_png, atomic_write_text
 
 
 def write_lift_map_outputs(result, out_dir: str | Path) -> list[Path]:
@@ -73,8 +73,7 @@ def _plot_lift_map(result, path: Path) -> Path:
     fig.colorbar(im, ax=ax, label="minimum lifting pressure (kPa)")
     ax.set_title(f"Minimum pressure that lifts the ball ({cfg.finger_model} finger)", fontsize=10)
     fig.tight_layout()
-    with AtomicOutput(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+    atomic_save_png(fig, path, dpi=110)
     plt.close(fig)
     return path
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from softgrip_env.experiments.parametric_study import COLUMNS, PAPER_ONSET_KPA, StudyResult
-from softgrip_env.io_utils import AtomicOutput, atomic_write_json, atomic_write_text
+from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 
 FIGURES = {
     "avg_total_deformation_mm": ("fig9_avg_total_deformation.png", "average total deformation (mm)", "Fig. 9"),
@@ -68,8 +68,7 @@ def plot_figures(result: StudyResult, out_dir: Path) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        with AtomicOutput(out_dir / name) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+        atomic_save_png(fig, out_dir / name, dpi=110)
         plt.close(fig)
         written.append(out_dir / name)
     return written

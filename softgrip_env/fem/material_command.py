@@ -37,7 +37,7 @@ def curves(max_stretch: float, n: int = 201):
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Write the plot and the table; returns the exit status."""
-    from softgrip_env.io_utils import AtomicOutput, atomic_write_text
+    from softgrip_env.io_utils import atomic_save_png, atomic_write_text
     from softgrip_env.materials import KE_575_U, MODES, drucker_stability
 
     if not (np.isfinite(args.max_stretch) and args.max_stretch > 1.0):
@@ -73,8 +73,7 @@ def run_from_args(args: argparse.Namespace) -> int:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    with AtomicOutput(out / "material_curves.png") as tmp:
-        fig.savefig(tmp, dpi=150, format="png")
+    atomic_save_png(fig, out / "material_curves.png", dpi=150)
     plt.close(fig)
     rows = ["stretch," + ",".join(f"{mode}_nominal_stress_kpa" for mode in MODES)]
     for i, s in enumerate(lam):

@@ -123,20 +123,31 @@ class SparsePattern:
         return self.indices.size
 
     @classmethod
-    def build(cls, element_dofs: np.ndarray, free_dofs: np.ndarray, n_dofs: int) -> SparsePattern:
+    def build(
+        cls,
+        element_dofs: np.ndarray,
+        free_dofs: np.ndarray,
+        n_dofs: int,
+        extra_dofs: tuple[np.ndarray, ...] = (),
+    ) -> SparsePattern:
         """Pattern of all element dof pairs between free dofs.
 
         Args:
             element_dofs: vector dofs of each element, (n_el, n_edof).
             free_dofs: free global dofs, sorted.
             n_dofs: number of global dofs (dimensionless count).
+            extra_dofs: further coupled dof sets (pseudo-elements, e.g. contact pairs), each
+                (n, m) with its own width m.
         """
         free_index = np.full(n_dofs, -1, dtype=np.int64)
         free_index[free_dofs] = np.arange(free_dofs.size)
         n = int(free_dofs.size)
-        r = free_index[element_dofs]
-        ok = (r[:, :, None] >= 0) & (r[:, None, :] >= 0)
-        ukeys = _sorted_unique((r[:, :, None] * n + r[:, None, :])[ok])
+        keys = []
+        for block in (element_dofs, *extra_dofs):
+            r = free_index[np.asarray(block)]
+            ok = (r[:, :, None] >= 0) & (r[:, None, :] >= 0)
+            keys.append((r[:, :, None] * n + r[:, None, :])[ok])
+        ukeys = _sorted_unique(np.concatenate(keys))
         rows = ukeys // n
         cols = ukeys % n
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).astype(np.int64)

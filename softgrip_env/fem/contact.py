@@ -1,4 +1,4 @@
-"""Frictional penalty contact between the finger's outer skin and a fixed rigid sphere.
+"""Frictional penalty contact between the finger's outer skin and a rigid sphere or plane.
 
 At every Gauss point of the outer faces (reference weight ``dA0``), with current position
 ``x = X + u``, sphere centre ``c`` and radius ``R``::
@@ -28,6 +28,16 @@ non-symmetric; without friction the normal part is the Hessian of ``(eps_n / 2) 
 symmetric. On commit, points out of contact reset their anchor to their current position,
 sticking points keep it, and slipping points move it so that the trial traction sits on the
 cone: ``x_a = x - (mu p_n / eps_t) g_T / |g_T|``.
+
+The same law serves a rigid plane (the base plate): ``d = <-(x - x_0) . n>_+`` with a constant
+``n`` and ``P``, so the curvature terms ``1 / r`` above vanish (``dt/dx = -eps_n n n^T + dt_T/dx``
+and ``dg_T/dx = P``).
+
+A sphere may translate (the free ball): with its displacement ``c`` the law depends on ``x - c``
+only, and the anchors move with the ball (stored at the ball's reference position, used as
+``x_a + c``). The ball's residual is then the sum of the tractions on the finger,
+``R_c = sum_q t dA0``, with the coupling blocks ``dR_a/dc = +sum_q phi_a dt/dx dA0``,
+``dR_c/dx_b = sum_q phi_b dt/dx dA0`` and ``dR_c/dc = -sum_q dt/dx dA0`` (all exact).
 
 Choices: the contact pressure acts on the reference area (the usual simple penalty form); the
 default normal penalty is ``5 E0 / t_wall`` (with the identified silicone 3.5e10 N/m^3, a
@@ -71,6 +81,43 @@ class SphereContactLaw:
             raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
 
 
+@dataclass(frozen=True)
+class PlaneContactLaw:
+    """Penalty Coulomb contact with a fixed rigid plane (the base plate's top face).
+
+    Attributes:
+        point_m: a point of the plane in the finger frame (m).
+        normal: unit normal pointing out of the plate (towards the finger), (3,).
+        normal_penalty_pa_m: eps_n (Pa/m = N/m^3).
+        tangential_penalty_pa_m: eps_t (Pa/m).
+        friction_coefficient: Coulomb mu (dimensionless).
+    """
+
+    point_m: np.ndarray
+    normal: np.ndarray
+    normal_penalty_pa_m: float
+    tangential_penalty_pa_m: float
+    friction_coefficient: float
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.normal, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(n)) and abs(np.linalg.norm(n) - 1.0) < 1e-9):
+            raise ValueError(f"normal={self.normal!r} is invalid: it must be a finite unit vector")
+        object.__setattr__(self, "normal", n)
+        object.__setattr__(self, "point_m", np.asarray(self.point_m, dtype=float).reshape(3))
+        for name in ("normal_penalty_pa_m", "tangential_penalty_pa_m"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
+        mu = self.friction_coefficient
+        if not (np.isfinite(mu) and mu >= 0):
+            raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
+
+
+RigidContactLaw = SphereContactLaw | PlaneContactLaw
+"""A rigid obstacle the finger skin can touch."""
+
+
 @dataclass
 class ContactState:
     """History of the friction law: one anchor per outer-face Gauss point (m)."""
@@ -94,6 +141,11 @@ class ContactEval:
         slip: boolean mask of slipping points, (n_faces, n_qp).
         x_m: current point positions, (n_faces, n_qp, 3) (m).
         g_t: tangential gap per point, (n_faces, n_qp, 3) (m).
+        ball_residual_n: with a translating sphere, each active face's share of
+            ``R_c = sum t dA0``, (n_act, 3) (N); else None.
+        k_fc: with a translating sphere, ``dR_face / dc`` per active face, (n_act, 3 m, 3) (N/m).
+        k_cf: ``dR_c / du_face`` per active face, (n_act, 3, 3 m) (N/m).
+        k_cc: each active face's share of ``dR_c / dc``, (n_act, 3, 3) (N/m).
     """
 
     r_f: np.ndarray
@@ -105,6 +157,10 @@ class ContactEval:
     slip: np.ndarray
     x_m: np.ndarray
     g_t: np.ndarray
+    ball_residual_n: np.ndarray | None = None
+    k_fc: np.ndarray | None = None
+    k_cf: np.ndarray | None = None
+    k_cc: np.ndarray | None = None
 
     @property
     def active(self) -> bool:
@@ -122,27 +178,43 @@ def point_positions_m(faces: FacetSet, u_nodes: np.ndarray) -> np.ndarray:
     return faces.x_ref + np.matmul(faces.phi, u_nodes[faces.dofs])
 
 
+def _gap(law: RigidContactLaw, x: np.ndarray, shift: np.ndarray):
+    """Penetration, unit normal out of the obstacle and curvature 1/r at points ``x`` (m)."""
+    if isinstance(law, PlaneContactLaw):
+        pen = -np.einsum("...i,i->...", x - law.point_m, law.normal)
+        n = np.broadcast_to(law.normal, x.shape)
+        return pen, n, np.zeros(pen.shape)
+    d = x - (law.center_m + shift)
+    r = np.linalg.norm(d, axis=-1)
+    return law.radius_m - r, d / np.where(r > 0, r, 1.0)[..., None], 1.0 / np.where(r > 0, r, np.inf)
+
+
 def evaluate(
-    law: SphereContactLaw,
+    law: RigidContactLaw,
     faces: FacetSet,
     state: ContactState,
     u_nodes: np.ndarray,
     *,
     tangent: bool,
+    ball_disp_m: np.ndarray | None = None,
 ) -> ContactEval:
     """Residual, tangent and resultants of the contact at displacement ``u_nodes``.
 
     Args:
-        law: the contact law.
+        law: the contact law (sphere or plane).
         faces: the outer faces (contact candidates).
         state: the friction history (anchors) of the last converged increment.
         u_nodes: nodal displacements, (n_nodes, 3) (m).
         tangent: also compute the tangent.
+        ball_disp_m: displacement of a translating sphere (3,) (m); its residual and coupling
+            blocks are then returned too. None for a fixed obstacle.
     """
+    moving = ball_disp_m is not None
+    if moving and not isinstance(law, SphereContactLaw):
+        raise ValueError("ball_disp_m applies to a sphere only")
+    shift = np.zeros(3) if ball_disp_m is None else np.asarray(ball_disp_m, dtype=float).reshape(3)
     x = point_positions_m(faces, u_nodes)
-    d = x - law.center_m
-    r = np.linalg.norm(d, axis=-1)
-    pen = law.radius_m - r
+    pen, n_all, curv_all = _gap(law, x, shift)
     act = pen > 0
     pressure = np.where(act, law.normal_penalty_pa_m * pen, 0.0)
     nf, nq, nd = faces.phi_face.shape
@@ -160,10 +232,14 @@ def evaluate(
             slip=slip_all,
             x_m=x,
             g_t=g_t_all,
+            ball_residual_n=np.zeros((0, 3)) if moving else None,
+            k_fc=np.zeros((0, 3 * nd, 3)) if (moving and tangent) else None,
+            k_cf=np.zeros((0, 3, 3 * nd)) if (moving and tangent) else None,
+            k_cc=np.zeros((0, 3, 3)) if (moving and tangent) else None,
         )
     xa = x[fidx]
-    rr = r[fidx][..., None]
-    n = d[fidx] / rr
+    n = n_all[fidx]
+    curv = curv_all[fidx]
     a = act[fidx]
     pn = pressure[fidx]
     da = faces.da[fidx] * a  # inactive points carry no weight
@@ -172,7 +248,7 @@ def evaluate(
     mu = law.friction_coefficient
     et = law.tangential_penalty_pa_m
     en = law.normal_penalty_pa_m
-    v = xa - state.anchor_m[fidx]
+    v = xa - (state.anchor_m[fidx] + shift)
     gt = np.einsum("fqij,fqj->fqi", P, v)
     gnorm = np.linalg.norm(gt, axis=-1)
     if mu > 0:
@@ -191,12 +267,12 @@ def evaluate(
     force = np.einsum("fq,fqi->i", da, t)
     g_t_all[fidx] = gt
     slip_all[fidx] = slip
-    k_f = None
+    k_f = k_fc = k_cf = k_cc = None
     if tangent:
-        dtdx = -en * n[..., :, None] * n[..., None, :] + (pn / rr[..., 0])[..., None, None] * P
+        dtdx = -en * n[..., :, None] * n[..., None, :] + (pn * curv)[..., None, None] * P
         if mu > 0:
             nv = np.einsum("fqi,fqi->fq", n, v)
-            dgt = P - (n[..., :, None] * gt[..., None, :] + nv[..., None, None] * P) / rr[..., None]
+            dgt = P - curv[..., None, None] * (n[..., :, None] * gt[..., None, :] + nv[..., None, None] * P)
             stick_t = -et * dgt
             proj = eye - e[..., :, None] * e[..., None, :]
             slip_t = -mu * (
@@ -207,6 +283,11 @@ def evaluate(
         w = phi * da[..., None]
         k = -np.einsum("fqa,fqb,fqik->faibk", w, phi, dtdx, optimize=True)
         k_f = k.reshape(fidx.size, 3 * nd, 3 * nd)
+        if moving:
+            wt = da[..., None, None] * dtdx  # (f, q, 3, 3)
+            k_fc = np.einsum("fqa,fqik->faik", phi, wt, optimize=True).reshape(fidx.size, 3 * nd, 3)
+            k_cf = np.einsum("fqb,fqik->fibk", phi, wt, optimize=True).reshape(fidx.size, 3, 3 * nd)
+            k_cc = -wt.sum(axis=1)
     return ContactEval(
         r_f=r_f,
         k_f=k_f,
@@ -217,11 +298,21 @@ def evaluate(
         slip=slip_all,
         x_m=x,
         g_t=g_t_all,
+        ball_residual_n=np.einsum("fq,fqi->fi", da, t) if moving else None,
+        k_fc=k_fc,
+        k_cf=k_cf,
+        k_cc=k_cc,
     )
 
 
-def committed_state(law: SphereContactLaw, faces: FacetSet, ev: ContactEval) -> ContactState:
-    """The friction history after an increment converged at the state evaluated in ``ev``."""
+def committed_state(
+    law: RigidContactLaw, faces: FacetSet, ev: ContactEval, ball_disp_m: np.ndarray | None = None
+) -> ContactState:
+    """The friction history after an increment converged at the state evaluated in ``ev``.
+
+    With a translating sphere, ``ball_disp_m`` is its displacement at that state: the anchors are
+    stored at the ball's reference position (the current anchor minus ``ball_disp_m``).
+    """
     anchor = ev.x_m.copy()
     act = ev.pressure_pa > 0
     if law.friction_coefficient > 0:
@@ -232,4 +323,6 @@ def committed_state(law: SphereContactLaw, faces: FacetSet, ev: ContactEval) -> 
         gn = np.linalg.norm(ev.g_t[ev.slip], axis=-1)
         scale = law.friction_coefficient * ev.pressure_pa[ev.slip] / law.tangential_penalty_pa_m
         anchor[ev.slip] = ev.x_m[ev.slip] - (scale / np.where(gn > 0, gn, 1.0))[:, None] * ev.g_t[ev.slip]
+    if ball_disp_m is not None:
+        anchor = anchor - np.asarray(ball_disp_m, dtype=float).reshape(3)
     return ContactState(anchor_m=anchor, sliding=ev.slip.copy())

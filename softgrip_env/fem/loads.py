@@ -20,6 +20,9 @@ stiffness are assembled over the face's nodes only (9 of the 27 of a Q2 element)
 The chamber is closed (the inlet is not modelled, and the symmetry plane closes the half model),
 so the load is conservative, with potential ``-p V_chamber``, and its assembled stiffness is
 symmetric on the free dofs (checked to round-off in the tests).
+
+The finger's own weight is a dead body force ``rho g`` with nodal forces
+``f_a = integral rho g phi_a dV`` (:func:`gravity_load`), potential ``-f . u``.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from softgrip_env.fem.assembly import deformation_gradient
-from softgrip_env.fem.mesh import FacetSet
+from softgrip_env.fem.mesh import FacetSet, FingerMesh
 
 
 def _face_kinematics(faces: FacetSet, u_nodes: np.ndarray):
@@ -85,3 +88,27 @@ def chamber_volume_m3(faces: FacetSet, u_nodes: np.ndarray) -> float:
     _, j, _, g = _face_kinematics(faces, u_nodes)
     x = faces.x_ref + np.einsum("fqa,fai->fqi", faces.phi, u_nodes[faces.dofs])
     return float(-np.sum(np.einsum("fqi,fqi->fq", x, g) * j * faces.da) / 3.0)
+
+
+def gravity_load(mesh: FingerMesh, density_kg_m3: float, gravity_m_s2: np.ndarray) -> np.ndarray:
+    """Consistent nodal body-force load on every dof of the half model, (n_dofs,) (N).
+
+    Args:
+        mesh: the half-model mesh.
+        density_kg_m3: mass density (kg/m^3), > 0.
+        gravity_m_s2: gravitational acceleration in the finger frame, (3,) (m/s^2).
+    """
+    if not density_kg_m3 > 0:
+        raise ValueError(f"density_kg_m3={density_kg_m3!r} is invalid: valid range is > 0")
+    g = np.asarray(gravity_m_s2, dtype=float).reshape(3)
+    from skfem import CellBasis
+
+    from softgrip_env.fem.mesh import INTORDER, _element_class  # scikit-fem is loaded lazily
+
+    basis = CellBasis(mesh.skfem_mesh, _element_class(mesh.element)(), intorder=INTORDER)
+    # integral of phi_a over each element: the shape-function values times the Gauss weights
+    phi = np.stack([np.asarray(basis.basis[a][0]) for a in range(basis.Nbfun)], axis=-1)  # (nel, nq, nd)
+    w_e = np.einsum("eqa,eq->ea", phi, np.asarray(basis.dx))  # (nel, nd) (m^3)
+    f = np.zeros((mesh.n_nodes, 3))
+    np.add.at(f, mesh.element_nodes, density_kg_m3 * w_e[..., None] * g)
+    return f.reshape(-1)

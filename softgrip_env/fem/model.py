@@ -2,13 +2,32 @@
 
 Total residual (N) and its tangent (N/m), free dofs only::
 
-    R(u; p) = f_int(u) - f_pressure(u; p) - f_contact(u)
+    R(u; p) = f_int(u) - f_pressure(u; p) - f_contact(u) - f_gravity
     K(u; p) = dR/du = K_material + K_pressure + K_contact
 
 Boundary conditions are homogeneous and eliminated: every component is fixed on the root face
 ``s = 0`` (bonded to the mounting plate) and ``u_y = 0`` on the symmetry plane ``y = 0``.
-Without friction ``R`` is the gradient of ``Pi(u) = sum W dV - p V_chamber(u) + Pi_contact(u)``
-(the chamber is closed), which the energy line search of :mod:`softgrip_env.fem.solver` uses.
+Without friction ``R`` is the gradient of ``Pi(u) = sum W dV - p V_chamber(u) + Pi_contact(u)
+- f_gravity . u`` (the chamber is closed), which the energy line search of
+:mod:`softgrip_env.fem.solver` uses.
+
+Contacts, each optional: the rigid ball (bonded in place, or free to translate), the rigid base
+plate (a plane under the ball, touched by the finger skin), and the frictionless self-contact of
+the facing rib walls (:mod:`softgrip_env.fem.self_contact`).
+
+The free ball. By the gripper's n-fold symmetry about its axis (identical fingers at equal
+angles, one ball on the axis), the fingers' horizontal forces on the ball cancel, so the ball
+can only move along the axis: its one extra unknown is the vertical displacement ``w`` of its
+centre (finger-frame z, which is the gripper's vertical). The half model of one finger then
+stands for ``2 n`` identical halves, and the ball's equation, scaled by ``1 / (2 n)`` so that
+the system stays the gradient of ``Pi / (2 n)``, is::
+
+    R_w = sum_q t_z dA0 + (W - k_plate <-w>_+) / (2 n) = 0
+
+(``t`` the traction on this half finger, ``W`` the ball's weight when gravity is on, and the
+plate a stiff one-sided spring under the ball). Without gravity, before any finger touches it,
+the ball has no stiffness; the tangent then carries the plate's ``k_plate / (2 n)`` on its
+diagonal (the residual is unchanged, so the solution is too).
 """
 
 from __future__ import annotations
@@ -18,13 +37,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from softgrip_env.fem import contact as contact_mod
+from softgrip_env.fem import self_contact as self_contact_mod
 from softgrip_env.fem.assembly import (
     CellKernel,
     Scatter,
     SparsePattern,
     vector_dofs,
 )
-from softgrip_env.fem.loads import pressure_force, pressure_force_and_stiffness
+from softgrip_env.fem.loads import gravity_load, pressure_force, pressure_force_and_stiffness
 from softgrip_env.fem.mesh import FingerMesh
 from softgrip_env.materials import Yeoh
 
@@ -54,17 +74,60 @@ class Evaluation:
     contact: contact_mod.ContactEval | None = None
     min_j: float = float("nan")
     F: np.ndarray | None = None
+    plate: contact_mod.ContactEval | None = None
+    self_contact: self_contact_mod.SelfContactEval | None = None
+    ball_disp_m: float = 0.0
+    ball_plate_force_n: float = 0.0
+
+
+@dataclass
+class ContactHistory:
+    """Friction history of the rigid contacts (None where a contact is absent).
+
+    Attributes:
+        ball: anchors of the finger-ball contact.
+        plate: anchors of the finger-plate contact.
+    """
+
+    ball: contact_mod.ContactState | None = None
+    plate: contact_mod.ContactState | None = None
+
+
+@dataclass(frozen=True)
+class FreeBall:
+    """The ball free to move along the gripper axis (see the module docstring).
+
+    Attributes:
+        weight_n: the ball's weight (N); 0 without gravity.
+        plate_stiffness_n_m: stiffness of the one-sided plate support under the ball (N/m).
+        n_fingers: fingers around the ball (dimensionless count).
+    """
+
+    weight_n: float
+    plate_stiffness_n_m: float
+    n_fingers: int = 3
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.weight_n) and self.weight_n >= 0):
+            raise ValueError(f"weight_n={self.weight_n!r} is invalid: valid range is [0, inf)")
+        if not (np.isfinite(self.plate_stiffness_n_m) and self.plate_stiffness_n_m > 0):
+            raise ValueError(f"plate_stiffness_n_m={self.plate_stiffness_n_m!r} is invalid: valid range is (0, inf)")
 
 
 class FingerModel:
-    """Residual and tangent of the meshed finger under chamber pressure, optionally against a ball.
+    """Residual and tangent of the meshed finger under chamber pressure, with optional contacts.
 
     Args:
         mesh: the half-model mesh.
         material: the Yeoh law.
-        contact_law: rigid-sphere contact, or None for free bending.
+        contact_law: rigid-sphere contact (the ball), or None for free bending.
         selective_volumetric: integrate the volumetric energy with the reduced 2 x 2 x 2 rule
             (default) instead of the full 3 x 3 x 3 rule.
+        free_ball: make the ball's vertical position an unknown (needs ``contact_law``).
+        plate_law: rigid-plane contact of the finger skin with the base plate, or None.
+        self_contact_law: rib-wall self-contact, or None.
+        gravity_m_s2: gravity in the finger frame (3,) (m/s^2) for the finger's own weight (a dead
+            load), or None.
     """
 
     def __init__(
@@ -74,21 +137,59 @@ class FingerModel:
         contact_law: contact_mod.SphereContactLaw | None = None,
         *,
         selective_volumetric: bool = True,
+        free_ball: FreeBall | None = None,
+        plate_law: contact_mod.PlaneContactLaw | None = None,
+        self_contact_law: self_contact_mod.SelfContactLaw | None = None,
+        gravity_m_s2: np.ndarray | None = None,
     ):
+        if free_ball is not None and contact_law is None:
+            raise ValueError("free_ball needs a ball: contact_law is None")
         self.mesh = mesh
         self.material = material
         self.contact_law = contact_law
-        self.free = mesh.free_dofs()
-        n = mesh.n_dofs
+        self.free_ball = free_ball
+        self.plate_law = plate_law
+        self.self_contact_law = self_contact_law
+        n_nodes_dofs = mesh.n_dofs
+        self.ball_dof = n_nodes_dofs if free_ball is not None else None
+        n = n_nodes_dofs + (1 if free_ball is not None else 0)
+        self.n_dofs = n
+        free = mesh.free_dofs()
+        self.free = np.concatenate([free, [self.ball_dof]]) if free_ball is not None else free
         edofs = vector_dofs(mesh.element_nodes)
-        self.pattern = SparsePattern.build(edofs, self.free, n)
+        skin_dofs = vector_dofs(mesh.outer.face_dofs)
+        if free_ball is not None:
+            skin_dofs = np.concatenate([skin_dofs, np.full((skin_dofs.shape[0], 1), self.ball_dof)], axis=1)
+        extra = []
+        if free_ball is not None:
+            extra.append(skin_dofs)
+        self.walls = None
+        if self_contact_law is not None:
+            self.walls = self_contact_mod.build_wall_pairs(mesh)
+            extra.append(vector_dofs(self.walls.pair_nodes))
+        self.pattern = SparsePattern.build(edofs, self.free, n, tuple(extra))
         self.cells = Scatter(self.pattern, edofs, n)
         if selective_volumetric:
             self.kernel = CellKernel(mesh.grad, mesh.dv, mesh.grad_vol, mesh.dv_vol)
         else:
             self.kernel = CellKernel(mesh.grad, mesh.dv)
         self.chamber = Scatter(self.pattern, vector_dofs(mesh.cavity.face_dofs), n)
-        self.skin = Scatter(self.pattern, vector_dofs(mesh.outer.face_dofs), n) if contact_law is not None else None
+        has_skin = contact_law is not None or plate_law is not None
+        self.skin = Scatter(self.pattern, skin_dofs, n) if contact_law is not None else None
+        self.skin_fixed = (
+            Scatter(self.pattern, vector_dofs(mesh.outer.face_dofs), n)
+            if has_skin and (free_ball is not None or contact_law is None)
+            else self.skin
+        )
+        self.walls_scatter = (
+            Scatter(self.pattern, vector_dofs(self.walls.pair_nodes), n) if self.walls is not None else None
+        )
+        self.gravity_m_s2 = None if gravity_m_s2 is None else np.asarray(gravity_m_s2, dtype=float).reshape(3)
+        self.gravity_force = None
+        if self.gravity_m_s2 is not None:
+            f = np.zeros(n)
+            f[:n_nodes_dofs] = gravity_load(mesh, material.density_kg_m3, self.gravity_m_s2)
+            self.gravity_force = f
 
     @property
     def n_free(self) -> int:
@@ -97,19 +198,40 @@ class FingerModel:
 
     def nodal(self, u_free: np.ndarray) -> np.ndarray:
         """Nodal displacements (n_nodes, 3) (m) from the free-dof vector."""
-        u = np.zeros(self.mesh.n_dofs)
+        u = np.zeros(self.n_dofs)
         u[self.free] = u_free
-        return u.reshape(-1, 3)
+        return u[: self.mesh.n_dofs].reshape(-1, 3)
 
-    def initial_contact_state(self) -> contact_mod.ContactState | None:
-        """Friction history at zero load, or None without a ball."""
-        return contact_mod.initial_state(self.mesh.outer) if self.contact_law is not None else None
+    def ball_disp_m(self, u_free: np.ndarray) -> float:
+        """Vertical displacement of the free ball's centre (m); 0 for a bonded ball or none."""
+        return float(u_free[-1]) if self.free_ball is not None else 0.0
+
+    def initial_contact_state(self) -> ContactHistory | None:
+        """Friction history at zero load, or None without rigid contacts."""
+        if self.contact_law is None and self.plate_law is None:
+            return None
+        return ContactHistory(
+            ball=contact_mod.initial_state(self.mesh.outer) if self.contact_law is not None else None,
+            plate=contact_mod.initial_state(self.mesh.outer) if self.plate_law is not None else None,
+        )
+
+    def committed_contact_state(self, ev: Evaluation) -> ContactHistory | None:
+        """The friction history after an increment converged at the state of ``ev``."""
+        if self.contact_law is None and self.plate_law is None:
+            return None
+        ball = plate = None
+        if self.contact_law is not None and ev.contact is not None:
+            shift = np.array([0.0, 0.0, ev.ball_disp_m]) if self.free_ball is not None else None
+            ball = contact_mod.committed_state(self.contact_law, self.mesh.outer, ev.contact, shift)
+        if self.plate_law is not None and ev.plate is not None:
+            plate = contact_mod.committed_state(self.plate_law, self.mesh.outer, ev.plate)
+        return ContactHistory(ball=ball, plate=plate)
 
     def evaluate(
         self,
         u_free: np.ndarray,
         pressure_pa: float,
-        contact_state: contact_mod.ContactState | None,
+        contact_state: ContactHistory | None,
         *,
         tangent: bool,
         full_storage: bool = False,
@@ -119,7 +241,7 @@ class FingerModel:
         Args:
             u_free: displacements on the free dofs (m).
             pressure_pa: chamber pressure (Pa).
-            contact_state: friction history (None without a ball).
+            contact_state: friction history (None without rigid contacts).
             tangent: also assemble K.
             full_storage: store the full K even when it is symmetric.
         """
@@ -135,11 +257,17 @@ class FingerModel:
                 r_e, F, min_j = self.kernel.internal_force(self.material, u_e)
         if not (min_j > 0) or not np.all(np.isfinite(r_e)):
             return Evaluation(valid=False, min_j=min_j)
-        ev_c = None
+        hist = contact_state if contact_state is not None else ContactHistory()
+        w_ball = self.ball_disp_m(u_free)
+        shift = np.array([0.0, 0.0, w_ball]) if self.free_ball is not None else None
+        ev_c = ev_p = ev_s = None
         symmetric = True
         if self.contact_law is not None:
-            ev_c = contact_mod.evaluate(self.contact_law, m.outer, contact_state, un, tangent=tangent)
-            symmetric = not (ev_c.active and self.contact_law.friction_coefficient > 0)
+            ev_c = contact_mod.evaluate(self.contact_law, m.outer, hist.ball, un, tangent=tangent, ball_disp_m=shift)
+            symmetric &= not (ev_c.active and self.contact_law.friction_coefficient > 0)
+        if self.plate_law is not None:
+            ev_p = contact_mod.evaluate(self.plate_law, m.outer, hist.plate, un, tangent=tangent)
+            symmetric &= not (ev_p.active and self.plate_law.friction_coefficient > 0)
         upper = symmetric and not full_storage
         r = self.cells.vector(r_e)
         k_data = self.cells.matrix_data(k_e, upper=upper) if tangent else None
@@ -151,9 +279,45 @@ class FingerModel:
         fp = self.chamber.vector(r_p)
         r += fp
         if ev_c is not None and ev_c.active:
-            r += self.skin.vector(ev_c.r_f, rows=ev_c.faces)
+            if self.free_ball is not None:
+                r_f = np.concatenate([ev_c.r_f, ev_c.ball_residual_n[:, 2:3]], axis=1)
+                r += self.skin.vector(r_f, rows=ev_c.faces)
+                if tangent:
+                    nf, m3 = ev_c.k_f.shape[:2]
+                    k_f = np.zeros((nf, m3 + 1, m3 + 1))
+                    k_f[:, :m3, :m3] = ev_c.k_f
+                    k_f[:, :m3, m3] = ev_c.k_fc[:, :, 2]
+                    k_f[:, m3, :m3] = ev_c.k_cf[:, 2, :]
+                    k_f[:, m3, m3] = ev_c.k_cc[:, 2, 2]
+                    k_data += self.skin.matrix_data(k_f, rows=ev_c.faces, upper=upper)
+            else:
+                r += self.skin.vector(ev_c.r_f, rows=ev_c.faces)
+                if tangent:
+                    k_data += self.skin.matrix_data(ev_c.k_f, rows=ev_c.faces, upper=upper)
+        if ev_p is not None and ev_p.active:
+            r += self.skin_fixed.vector(ev_p.r_f, rows=ev_p.faces)
             if tangent:
-                k_data += self.skin.matrix_data(ev_c.k_f, rows=ev_c.faces, upper=upper)
+                k_data += self.skin_fixed.matrix_data(ev_p.k_f, rows=ev_p.faces, upper=upper)
+        if self.self_contact_law is not None:
+            ev_s = self_contact_mod.evaluate(self.self_contact_law, self.walls, un, m.nodes_m, tangent=tangent)
+            if ev_s.active:
+                r += self.walls_scatter.vector(ev_s.r_pair, rows=ev_s.pairs)
+                if tangent:
+                    k_data += self.walls_scatter.matrix_data(ev_s.k_pair, rows=ev_s.pairs, upper=upper)
+        plate_force = 0.0
+        if self.free_ball is not None:
+            fb = self.free_ball
+            share = 1.0 / (2 * fb.n_fingers)
+            sink = max(-w_ball, 0.0)
+            plate_force = fb.plate_stiffness_n_m * sink
+            r[self.ball_dof] += share * (fb.weight_n - plate_force)
+            if tangent:
+                k_ball = fb.plate_stiffness_n_m if (sink > 0 or not (ev_c is not None and ev_c.active)) else 0.0
+                if k_ball:
+                    diag = self.pattern.free_index[self.ball_dof]
+                    self._add_diagonal(k_data, diag, share * k_ball, upper)
+        if self.gravity_force is not None:
+            r -= self.gravity_force
         res = r[self.free]
         return Evaluation(
             valid=bool(np.all(np.isfinite(res))),
@@ -164,7 +328,22 @@ class FingerModel:
             contact=ev_c,
             min_j=min_j,
             F=F,
+            plate=ev_p,
+            self_contact=ev_s,
+            ball_disp_m=w_ball,
+            ball_plate_force_n=plate_force,
         )
+
+    def _add_diagonal(self, k_data: np.ndarray, row: int, value: float, upper: bool) -> None:
+        """Add ``value`` to the diagonal entry of reduced row ``row`` in CSR data."""
+        pat = self.pattern
+        if upper:
+            lo, hi = pat.upper_indptr[row], pat.upper_indptr[row + 1]
+            k = lo + int(np.nonzero(pat.upper_indices[lo:hi] == row)[0][0])
+        else:
+            lo, hi = pat.indptr[row], pat.indptr[row + 1]
+            k = lo + int(np.nonzero(pat.indices[lo:hi] == row)[0][0])
+        k_data[k] += value
 
     def matrix(self, ev: Evaluation):
         """The CSR tangent of an evaluation (upper triangle when ``ev.symmetric``)."""

@@ -11,17 +11,31 @@ Definitions (all in the finger frame, SI):
 * surface deformation: the same average over the nodes of the outer skin only (outer faces and
   the clamped root face, not the chamber faces): the like-for-like comparison for the MuJoCo
   model, whose deformation measure is built from surface points.
-* von Mises stress, nodal: the Cauchy stress tensor at the 27 Gauss points of each element is
-  extrapolated to the element's nodes with the triquadratic interpolant through the Gauss points,
-  the tensors from all elements sharing a node are averaged, and the von Mises value is taken of
-  that average (Ansys's "averaged" nodal results work the same way). Average (mirror-weighted)
-  and maximum over all nodes are reported; the maximum sits at the re-entrant rib-trough
-  corners and is mesh-dependent there (sharp corners, no fillets).
+* von Mises stress, three measures:
+
+  - ``vm_avg``: the volume average over the integration points, ``sum vm_q dV0_q / sum dV0_q``
+    (reference volume; the rubber is nearly incompressible): what "average stress in the
+    finger" means physically, independent of how nodes are spaced.
+  - ``vm_max``: the Ansys-style maximum of the *node-averaged* field: the Cauchy stress tensor at
+    the 27 Gauss points of each element is extrapolated to the element's nodes with the
+    triquadratic interpolant through the Gauss points, the tensors from all elements sharing a
+    node are averaged, and the von Mises value is taken of that average (Ansys's "averaged"
+    nodal results work the same way). On sharp re-entrant corners it grows with refinement.
+  - ``vm_p99``: the 99th percentile of the integration-point von Mises stress by volume (1 % of
+    the silicone is more stressed): a peak measure that does not hinge on one corner node.
+  - ``vm_node_mean``: the mean of the nodal field over all nodes (mirror-weighted), the former
+    "average"; kept because an Ansys node average is what a user comparing with such results
+    has; it weights the thin walls' many nodes heavily (about a third above ``vm_avg``).
 * rib gap: the open gaps between neighbouring ribs narrow as the chambers balloon. For node pairs
   facing each other across a gap, the signed distance along the local finger axis (set by the
   gap's bottom nodes) is tracked; its minimum ``min_rib_gap`` turns negative when neighbouring
   ribs would interpenetrate. Self-contact of the ribs is not modelled (nor in the paper's Ansys
   set-up, which lists only finger-plate and finger-ball contacts); this flags where it matters.
+* self-contact: the largest remaining overlap of the facing rib walls, the largest wall contact
+  pressure and the normal load one wall puts on the other, summed over the gaps (full finger).
+* free ball: the vertical displacement of its centre (``ball_rise``, up positive) and the force
+  the base plate carries; the rigid ball's average displacement (the mean displacement of its
+  material points) is its rise.
 * contact force: the resultant of the contact tractions on the finger; the full finger carries
   twice the half model's ``x`` and ``z`` components, and ``y`` cancels by symmetry.
 * contact pressure: the penalty normal pressure ``eps_n <R - r>_+`` at the face Gauss points.
@@ -86,8 +100,8 @@ class StepOutputs:
         avg_total_deformation_m: node average of |u| (m).
         max_total_deformation_m: node maximum of |u| (m).
         avg_surface_deformation_m: outer-skin node average of |u| (m).
-        vm_avg_pa: node average of the nodal von Mises stress (Pa).
-        vm_max_pa: node maximum of the nodal von Mises stress (Pa).
+        vm_avg_pa: volume average of the integration-point von Mises stress (Pa).
+        vm_max_pa: node maximum of the node-averaged von Mises stress (Pa).
         contact_force_n: contact force on the finger (3,) (N).
         contact_pressure_max_pa: largest contact pressure (Pa).
         contact_area_m2: reference area in contact, full finger (m^2).
@@ -96,6 +110,14 @@ class StepOutputs:
         in_contact: True when any point touches the ball.
         min_j: smallest det F (dimensionless).
         min_rib_gap_m: smallest signed gap between facing rib walls (m); < 0 means overlap.
+        vm_p99_pa: 99th volume percentile of the integration-point von Mises stress (Pa).
+        vm_node_mean_pa: node mean of the node-averaged von Mises stress (Pa).
+        self_contact_overlap_max_m: largest remaining rib-wall overlap (m).
+        self_contact_pressure_max_pa: largest rib-wall contact pressure (Pa).
+        self_contact_force_n: normal load between facing walls, all gaps, full finger (N).
+        ball_rise_m: vertical displacement of the free ball's centre, up positive (m).
+        ball_plate_force_n: force of the base plate on the free ball, whole gripper (N).
+        plate_contact_force_n: vertical force of the base plate on one full finger (N).
     """
 
     pressure_pa: float
@@ -113,6 +135,14 @@ class StepOutputs:
     in_contact: bool
     min_j: float
     min_rib_gap_m: float = float("nan")
+    vm_p99_pa: float = float("nan")
+    vm_node_mean_pa: float = float("nan")
+    self_contact_overlap_max_m: float = 0.0
+    self_contact_pressure_max_pa: float = 0.0
+    self_contact_force_n: float = 0.0
+    ball_rise_m: float = 0.0
+    ball_plate_force_n: float = 0.0
+    plate_contact_force_n: float = 0.0
 
 
 def step_outputs(
@@ -126,6 +156,7 @@ def step_outputs(
     *,
     ball_radius_m: float,
     n_fingers: int = 3,
+    evaluation=None,
 ) -> StepOutputs:
     """Evaluate the reported quantities at a converged state.
 
@@ -139,13 +170,20 @@ def step_outputs(
         contact: the contact evaluation at the state, or None without a ball.
         ball_radius_m: ball radius (m), for the ball-stress measure.
         n_fingers: fingers gripping the ball (dimensionless count).
+        evaluation: the converged :class:`~softgrip_env.fem.model.Evaluation` (self-contact,
+            plate and free-ball results), or None.
     """
     w = mesh.mirror_weight
     mag = np.linalg.norm(u_nodes, axis=1)
     avg = float(np.sum(w * mag) / np.sum(w))
     surf = mesh.surface_nodes
     avg_surf = float(np.sum(w[surf] * mag[surf]) / np.sum(w[surf]))
-    vm = von_mises_pa(nodal_cauchy_stress_pa(mesh, gauss_cauchy_stress_pa(mesh, material, kernel, u_nodes)))
+    sigma = gauss_cauchy_stress_pa(mesh, material, kernel, u_nodes)
+    vm = von_mises_pa(nodal_cauchy_stress_pa(mesh, sigma))
+    vm_q = von_mises_pa(sigma).ravel()
+    dv = mesh.dv.ravel()
+    vm_vol = float(np.sum(vm_q * dv) / np.sum(dv))
+    vm_p99 = weighted_percentile(vm_q, dv, 0.99)
     if contact is not None and contact.active:
         half = contact.force_n
         force = np.array([2.0 * half[0], 0.0, 2.0 * half[2]])
@@ -158,14 +196,29 @@ def step_outputs(
         force = np.zeros(3)
         p_max = area = ball_avg = 0.0
         in_contact = False
+    extra = {}
+    ev = evaluation
+    if ev is not None:
+        if ev.self_contact is not None:
+            sc = ev.self_contact
+            extra["self_contact_overlap_max_m"] = sc.overlap_max_m
+            extra["self_contact_pressure_max_pa"] = sc.pressure_max_pa
+            extra["self_contact_force_n"] = 2.0 * sc.force_n
+        extra["ball_rise_m"] = float(ev.ball_disp_m)
+        extra["ball_plate_force_n"] = float(ev.ball_plate_force_n)
+        if ev.plate is not None and ev.plate.active:
+            extra["plate_contact_force_n"] = 2.0 * float(ev.plate.force_n[2])
     return StepOutputs(
+        **extra,
+        vm_p99_pa=vm_p99,
+        vm_node_mean_pa=float(np.sum(w * vm) / np.sum(w)),
         min_rib_gap_m=min_rib_gap_m(mesh, u_nodes),
         pressure_pa=float(pressure_pa),
         tip_displacement_m=u_nodes[mesh.tip_node].copy(),
         avg_total_deformation_m=avg,
         max_total_deformation_m=float(mag.max()),
         avg_surface_deformation_m=avg_surf,
-        vm_avg_pa=float(np.sum(w * vm) / np.sum(w)),
+        vm_avg_pa=vm_vol,
         vm_max_pa=float(vm.max()),
         contact_force_n=force,
         contact_pressure_max_pa=p_max,
@@ -175,6 +228,15 @@ def step_outputs(
         in_contact=in_contact,
         min_j=float(min_j),
     )
+
+
+def weighted_percentile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
+    """The ``q`` quantile (0..1) of ``values`` under ``weights``: the smallest value below which
+    at least a fraction ``q`` of the total weight lies."""
+    order = np.argsort(values)
+    cum = np.cumsum(weights[order])
+    k = int(np.searchsorted(cum, q * cum[-1]))
+    return float(values[order][min(k, values.size - 1)])
 
 
 def min_rib_gap_m(mesh: FingerMesh, u_nodes: np.ndarray) -> float:

@@ -19,33 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from softgrip_env.fem.mesh import FingerMesh
+from softgrip_env.fem.loads import gravity_load
 from softgrip_env.fem.model import FingerModel
 from softgrip_env.units import GRAVITY_M_S2
-
-
-def gravity_load(mesh: FingerMesh, density_kg_m3: float, gravity_m_s2: np.ndarray) -> np.ndarray:
-    """Consistent nodal body-force load on every dof of the half model, (n_dofs,) (N).
-
-    Args:
-        mesh: the half-model mesh.
-        density_kg_m3: mass density (kg/m^3), > 0.
-        gravity_m_s2: gravitational acceleration in the finger frame, (3,) (m/s^2).
-    """
-    if not density_kg_m3 > 0:
-        raise ValueError(f"density_kg_m3={density_kg_m3!r} is invalid: valid range is > 0")
-    g = np.asarray(gravity_m_s2, dtype=float).reshape(3)
-    from skfem import CellBasis
-
-    from softgrip_env.fem.mesh import INTORDER, _element_class
-
-    basis = CellBasis(mesh.skfem_mesh, _element_class(mesh.element)(), intorder=INTORDER)
-    # integral of phi_a over each element: the shape-function values times the Gauss weights
-    phi = np.stack([np.asarray(basis.basis[a][0]) for a in range(basis.Nbfun)], axis=-1)  # (nel, nq, nd)
-    w_e = np.einsum("eqa,eq->ea", phi, np.asarray(basis.dx))  # (nel, nd) (m^3)
-    f = np.zeros((mesh.n_nodes, 3))
-    np.add.at(f, mesh.element_nodes, density_kg_m3 * w_e[..., None] * g)
-    return f.reshape(-1)
 
 
 @dataclass(frozen=True)

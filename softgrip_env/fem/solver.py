@@ -39,9 +39,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from softgrip_env import units
-from softgrip_env.fem.contact import ContactState, committed_state
 from softgrip_env.fem.linear_solvers import LinearSolver
-from softgrip_env.fem.model import Evaluation, FingerModel
+from softgrip_env.fem.model import ContactHistory, Evaluation, FingerModel
 
 
 class NonConvergenceError(RuntimeError):
@@ -151,7 +150,7 @@ class SolverState:
 
     pressure_pa: float
     u_free: np.ndarray
-    contact: ContactState | None
+    contact: ContactHistory | None
     previous_pressure_pa: float | None = None
     previous_u_free: np.ndarray | None = None
     increment_pa: float = 1000.0
@@ -324,9 +323,7 @@ class NewtonSolver:
                 state.increment_pa = new_dp
                 continue
             logs.append(log)
-            contact = state.contact
-            if self.model.contact_law is not None and ev.contact is not None:
-                contact = committed_state(self.model.contact_law, self.model.mesh.outer, ev.contact)
+            contact = self.model.committed_contact_state(ev) if state.contact is not None else None
             grow = s.growth if log.iterations <= s.easy_iterations else 1.0
             state = SolverState(
                 pressure_pa=p_try,

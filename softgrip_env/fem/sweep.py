@@ -67,6 +67,15 @@ CSV_COLUMNS = SWEEP_COLUMNS + (
     "newton_iterations",
     "wall_s",
     "min_rib_gap_mm",
+    "finger_vm_p99_kpa",
+    "finger_vm_node_mean_kpa",
+    "self_contact_overlap_max_mm",
+    "self_contact_pressure_max_kpa",
+    "self_contact_force_n",
+    "ball_rise_mm",
+    "ball_avg_displacement_mm",
+    "ball_plate_force_n",
+    "plate_contact_force_n",
 )
 """Sweep CSV header: the agreed columns first, extras after."""
 
@@ -83,6 +92,30 @@ contact "frictional" without a value; dry silicone rubber on smooth steel typica
 
 DEFAULT_PENALTY_FACTOR = 5.0
 """Default normal penalty as a multiple of E0 / wall thickness (dimensionless)."""
+
+LOAD_CASES = {
+    "paper": {"self_contact": False, "gravity": False, "base_plate": False},
+    "physical": {"self_contact": True, "gravity": True, "base_plate": True},
+}
+"""The named load cases and the switches they set.
+
+``paper``: the paper's Ansys set-up (Jo & Ngu 2024): its contact table has no self-contact, its
+static analysis no gravity load, and the finger meets only the ball (bonded to the base plate in
+the static-ball case). ``physical``: what the real gripper does: the facing rib walls touch
+(frictionless self-contact), the finger and the ball carry their weight (gravity along the
+finger frame's -z, the gripper hanging over the ball), and the rigid base plate under the ball is
+a frictional contact surface for the finger (and supports the free ball). Each switch can also
+be set on its own; a configuration that matches neither set is the ``custom`` case."""
+
+BALL_MODES = ("bonded", "free")
+"""How the ball is held: ``bonded`` to the base plate (the static-ball experiment) or ``free``,
+resting on it and moved by the fingers (the lifting-ball experiment)."""
+
+DEFAULT_BALL_PLATE_STIFFNESS_N_M = 1.0e7
+"""Stiffness of the one-sided support of the free ball by the base plate (N/m). Under the steel
+ball's 5.04 N weight it sinks 0.5 um; a Hertzian steel-on-steel contact of a 25 mm radius ball
+would sink about 0.4 um under that load (E* = 110 GPa), so the support is as stiff as the real
+one, and far stiffer than the fingers (< 10^3 N/m at the ball)."""
 
 _DEFAULT_GRIPPER = GripperGeometry()
 
@@ -125,6 +158,28 @@ class SweepConfig:
     normal_penalty_pa_m: float | None = None
     solver: str = "auto"
     newton: NewtonSettings = field(default_factory=NewtonSettings)
+    ball: str = "bonded"
+    self_contact: bool = False
+    gravity: bool = False
+    base_plate: bool = False
+    self_contact_penalty_factor: float = 10.0
+
+    @classmethod
+    def for_load_case(cls, load_case: str, **kwargs) -> SweepConfig:
+        """A configuration with the switches of a named load case (:data:`LOAD_CASES`); other
+        fields as keyword arguments (an explicit switch overrides the case's)."""
+        if load_case not in LOAD_CASES:
+            raise ValueError(f"load_case={load_case!r} is invalid: valid values are {tuple(LOAD_CASES)}")
+        return cls(**{**LOAD_CASES[load_case], **kwargs})
+
+    @property
+    def load_case(self) -> str:
+        """``"paper"``, ``"physical"`` or ``"custom"`` (see :data:`LOAD_CASES`)."""
+        switches = {"self_contact": self.self_contact, "gravity": self.gravity, "base_plate": self.base_plate}
+        for name, values in LOAD_CASES.items():
+            if switches == values:
+                return name
+        return "custom"
 
     def __post_init__(self) -> None:
         from softgrip_env.fem.linear_solvers import BACKENDS
@@ -162,13 +217,31 @@ class SweepConfig:
         pen = self.normal_penalty_pa_m
         if pen is not None and not (isinstance(pen, int | float) and math.isfinite(pen) and pen > 0):
             raise ValueError(f"normal_penalty_pa_m={pen!r} is invalid: valid range is (0, inf) or None")
+        for name in ("self_contact", "gravity", "base_plate"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: valid values are True, False")
+        if self.ball not in BALL_MODES:
+            raise ValueError(f"ball={self.ball!r} is invalid: valid values are {BALL_MODES}")
+        f = self.self_contact_penalty_factor
+        if not (isinstance(f, int | float) and not isinstance(f, bool) and math.isfinite(f) and f > 0):
+            raise ValueError(f"self_contact_penalty_factor={f!r} is invalid: valid range is (0, inf)")
+        if self.self_contact and self.element != "hex27":
+            raise ValueError(f"element={self.element!r} is invalid with self_contact=True: valid values are ('hex27',)")
         if self.radial_spacing_m is not None:
+            for name in ("ball_center_depth_m", "ball_diameter_m"):
+                v = getattr(self, name)
+                if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+                    raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
             self.gripper()  # validates spacing, depth and diameter
+        elif self.ball != "bonded":
+            raise ValueError(f"ball={self.ball!r} needs a ball: radial_spacing_m is None (free bending)")
 
     @property
     def case(self) -> str:
-        """``"free"`` or ``"ball"``."""
-        return "free" if self.radial_spacing_m is None else "ball"
+        """``"free"`` (no ball), ``"ball"`` (the static ball, bonded) or ``"free_ball"`` (lifting)."""
+        if self.radial_spacing_m is None:
+            return "free"
+        return "free_ball" if self.ball == "free" else "ball"
 
     def gripper(self) -> GripperGeometry | None:
         """The gripper layout that places the ball, or None for free bending."""
@@ -201,10 +274,66 @@ class SweepConfig:
             friction_coefficient=float(self.friction_coefficient),
         )
 
+    def self_contact_law(self):
+        """The rib-wall self-contact law, or None when ``self_contact`` is off."""
+        if not self.self_contact:
+            return None
+        from softgrip_env.fem.self_contact import SelfContactLaw
+
+        e0 = self.material.initial_youngs_modulus_pa
+        return SelfContactLaw(penalty_pa_m=self.self_contact_penalty_factor * e0 / self.geometry.wall_thickness_m)
+
+    def plate_z_m(self) -> float | None:
+        """Height of the base plate's top face in the finger frame (m): the bottom of the ball; None
+        without a ball."""
+        g = self.gripper()
+        if g is None:
+            return None
+        return float(g.ball_offset_in_finger_frame_m()[2] - g.ball_radius_m)
+
+    def plate_law(self):
+        """The finger-plate contact law, or None when ``base_plate`` is off or there is no ball."""
+        z = self.plate_z_m()
+        if not self.base_plate or z is None:
+            return None
+        from softgrip_env.fem.contact import PlaneContactLaw
+
+        pen = self.penalty_pa_m()
+        return PlaneContactLaw(
+            point_m=np.array([0.0, 0.0, z]),
+            normal=np.array([0.0, 0.0, 1.0]),
+            normal_penalty_pa_m=pen,
+            tangential_penalty_pa_m=pen,
+            friction_coefficient=float(self.friction_coefficient),
+        )
+
+    def gravity_m_s2(self) -> np.ndarray | None:
+        """Gravity in the finger frame (the gripper hangs over the ball: -z), or None (m/s^2)."""
+        return np.array([0.0, 0.0, -units.GRAVITY_M_S2]) if self.gravity else None
+
+    def free_ball(self):
+        """The free-ball unknown's data, or None for a bonded ball or none."""
+        g = self.gripper()
+        if g is None or self.ball != "free":
+            return None
+        from softgrip_env.fem.model import FreeBall
+
+        weight = g.ball_mass_kg * units.GRAVITY_M_S2 if self.gravity else 0.0
+        return FreeBall(weight_n=weight, plate_stiffness_n_m=DEFAULT_BALL_PLATE_STIFFNESS_N_M, n_fingers=g.n_fingers)
+
     def to_dict(self) -> dict:
         """JSON-ready description, SI keys."""
+        has_ball = self.radial_spacing_m is not None
         d = {
             "case": self.case,
+            "load_case": self.load_case,
+            "self_contact": self.self_contact,
+            "self_contact_penalty_pa_m": self.self_contact_law().penalty_pa_m if self.self_contact else None,
+            "gravity_m_s2": None if not self.gravity else [0.0, 0.0, -units.GRAVITY_M_S2],
+            "base_plate": self.base_plate and has_ball,
+            "base_plate_z_m": self.plate_z_m(),
+            "ball": self.ball if has_ball else None,
+            "ball_plate_stiffness_n_m": DEFAULT_BALL_PLATE_STIFFNESS_N_M if self.ball == "free" else None,
             "geometry": dataclasses.asdict(self.geometry),
             "material": {"model": "Yeoh (Ansys form)", **dataclasses.asdict(self.material)},
             "radial_spacing_m": self.radial_spacing_m,
@@ -311,6 +440,15 @@ class SweepResult:
                     "newton_iterations": st.newton_iterations,
                     "wall_s": st.wall_s,
                     "min_rib_gap_mm": o.min_rib_gap_m / units.MM,
+                    "finger_vm_p99_kpa": o.vm_p99_pa / units.KPA,
+                    "finger_vm_node_mean_kpa": o.vm_node_mean_pa / units.KPA,
+                    "self_contact_overlap_max_mm": o.self_contact_overlap_max_m / units.MM,
+                    "self_contact_pressure_max_kpa": o.self_contact_pressure_max_pa / units.KPA,
+                    "self_contact_force_n": o.self_contact_force_n,
+                    "ball_rise_mm": o.ball_rise_m / units.MM,
+                    "ball_avg_displacement_mm": abs(o.ball_rise_m) / units.MM,
+                    "ball_plate_force_n": o.ball_plate_force_n,
+                    "plate_contact_force_n": o.plate_contact_force_n,
                 }
             )
         return rows
@@ -394,7 +532,7 @@ class SweepResult:
 
 
 _COLUMN_DOC = {
-    "case": "free or ball",
+    "case": "free (no ball), ball (static ball, bonded to the plate) or free_ball (lifting case, ball unbonded)",
     "spacing_mm": "radial spacing RS (mm), empty for free bending",
     "pressure_kpa": "chamber gauge pressure (kPa)",
     "tip_dx_mm": "tip material point displacement, finger frame x (towards the gripper axis) (mm)",
@@ -402,8 +540,9 @@ _COLUMN_DOC = {
     "tip_dz_mm": "tip displacement, finger frame z (up) (mm)",
     "avg_total_deformation_mm": "mean |u| over all nodes of the full finger (mm)",
     "max_total_deformation_mm": "max |u| over all nodes (mm)",
-    "finger_vm_avg_kpa": "mean nodal von Mises stress (Gauss points extrapolated, element-averaged) (kPa)",
-    "finger_vm_max_kpa": "max nodal von Mises stress (kPa)",
+    "finger_vm_avg_kpa": "volume average of the von Mises stress over the integration points (kPa)",
+    "finger_vm_max_kpa": "max of the node-averaged von Mises stress (Gauss points extrapolated, element-averaged; "
+    "Ansys style) (kPa)",
     "contact_force_n": "magnitude of the finger-ball contact force on one full finger (N)",
     "ball_stress_avg_kpa": "3 fingers' normal load spread over the ball surface (kPa)",
     "ball_stress_max_kpa": "0.62 x peak contact pressure, Hertz estimate of the ball's peak von Mises (kPa)",
@@ -415,7 +554,17 @@ _COLUMN_DOC = {
     "min_j": "smallest det F over the Gauss points",
     "newton_iterations": "Newton iterations from the previous pressure",
     "wall_s": "wall time of the step (s)",
-    "min_rib_gap_mm": "smallest signed gap between facing rib walls (mm); negative = ribs overlap (no self-contact)",
+    "min_rib_gap_mm": "smallest signed gap between facing rib walls at paired nodes (mm); negative = the walls "
+    "overlap (without self-contact) or press into each other by the penalty overlap (with it)",
+    "finger_vm_p99_kpa": "99th percentile by volume of the integration-point von Mises stress (kPa)",
+    "finger_vm_node_mean_kpa": "mean of the node-averaged von Mises stress over all nodes (kPa)",
+    "self_contact_overlap_max_mm": "largest remaining overlap of the facing rib walls (penalty) (mm)",
+    "self_contact_pressure_max_kpa": "largest contact pressure between facing rib walls (kPa)",
+    "self_contact_force_n": "normal load between facing rib walls, summed over the gaps, one full finger (N)",
+    "ball_rise_mm": "vertical displacement of the free ball's centre, up positive (mm); 0 for a bonded ball",
+    "ball_avg_displacement_mm": "mean displacement of the ball's material points (mm): its rise, for the rigid ball",
+    "ball_plate_force_n": "force of the base plate on the free ball, whole gripper (N)",
+    "plate_contact_force_n": "vertical force of the base plate on one full finger (N)",
 }
 
 
@@ -497,7 +646,10 @@ def _save_checkpoint(path: Path, config: SweepConfig, state: SolverState, steps:
     if state.previous_u_free is not None:
         arrays["previous_u_free"] = state.previous_u_free
     if state.contact is not None:
-        arrays["anchor_m"] = state.contact.anchor_m
+        if state.contact.ball is not None:
+            arrays["anchor_m"] = state.contact.ball.anchor_m
+        if state.contact.plate is not None:
+            arrays["plate_anchor_m"] = state.contact.plate.anchor_m
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
@@ -514,6 +666,7 @@ def _load_checkpoint(path: Path, config: SweepConfig):
             u = data["u_free"].copy()
             prev = data["previous_u_free"].copy() if "previous_u_free" in data else None
             anchor = data["anchor_m"].copy() if "anchor_m" in data else None
+            plate_anchor = data["plate_anchor_m"].copy() if "plate_anchor_m" in data else None
     except (OSError, ValueError, KeyError, json.JSONDecodeError):
         return None
     steps = []
@@ -531,8 +684,13 @@ def _load_checkpoint(path: Path, config: SweepConfig):
             )
         )
     contact = None
-    if anchor is not None:
-        contact = ContactState(anchor_m=anchor, sliding=np.zeros(anchor.shape[:2], dtype=bool))
+    if anchor is not None or plate_anchor is not None:
+        from softgrip_env.fem.model import ContactHistory
+
+        def _state(a):
+            return None if a is None else ContactState(anchor_m=a, sliding=np.zeros(a.shape[:2], dtype=bool))
+
+        contact = ContactHistory(ball=_state(anchor), plate=_state(plate_anchor))
     state = SolverState(
         pressure_pa=meta["pressure_pa"],
         u_free=u,
@@ -579,7 +737,16 @@ def run_pressure_sweep(
     t_start = time.perf_counter()
     mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
     law = config.contact_law()
-    model = FingerModel(mesh, config.material, law, selective_volumetric=config.volumetric_integration == "reduced")
+    model = FingerModel(
+        mesh,
+        config.material,
+        law,
+        selective_volumetric=config.volumetric_integration == "reduced",
+        free_ball=config.free_ball(),
+        plate_law=config.plate_law(),
+        self_contact_law=config.self_contact_law(),
+        gravity_m_s2=config.gravity_m_s2(),
+    )
     linear = make_linear_solver(config.solver)
     solver = NewtonSolver(model, linear, config.newton)
     setup_s = time.perf_counter() - t_start
@@ -599,7 +766,8 @@ def run_pressure_sweep(
 
     final_u = final_vm = None
     todo = [p for p in config.pressures_pa if p > state.pressure_pa * (1 + 1e-12)]
-    label = "free" if law is None else f"RS {config.radial_spacing_m / units.MM:g} mm"
+    label = "free" if law is None else f"{config.case} RS {config.radial_spacing_m / units.MM:g} mm"
+    label = f"{config.load_case}: {label}"
     bar = tqdm(
         total=len(config.pressures_pa),
         initial=len(config.pressures_pa) - len(todo),
@@ -623,6 +791,7 @@ def run_pressure_sweep(
                 target,
                 ev.contact,
                 ball_radius_m=config.ball_diameter_m / 2,
+                evaluation=ev,
             )
             wall = time.perf_counter() - t0
             rec = StepRecord(

@@ -152,51 +152,62 @@ def build_wall_pairs(mesh: FingerMesh, *, window_m: float = DEFAULT_WINDOW_M) ->
     """
     if mesh.element != "hex27":
         raise ValueError(f"element={mesh.element!r} is invalid for self-contact: valid values are ('hex27',)")
-    if not (np.isfinite(window_m) and window_m > 0):
-        raise ValueError(f"window_m={window_m!r} is invalid: valid range is (0, inf)")
     geo = mesh.geometry
     faces = mesh.outer
-    n_out = faces.n_faces
-    centre = faces.x_ref.mean(axis=1)
+    s_centre = -faces.x_ref.mean(axis=1)[:, 2]
     nz = faces.normal[:, 0, 2]
-    s_centre = -centre[:, 2]
-    grid_nodes = np.full((n_out, 9), -1, dtype=np.int64)
-    sign = np.ones(n_out)
-    side = np.full(n_out, -1, dtype=np.int64)  # 2 k: distal wall of rib k; 2 k + 1: proximal wall of rib k + 1
+    side = np.full(faces.n_faces, -1, dtype=np.int64)  # 2 k: distal wall of rib k; 2 k + 1: proximal of rib k + 1
     starts = geo.rib_starts_m
     for k in range(geo.n_ribs - 1):
         s_a = starts[k] + geo.rib_length_m
         s_b = starts[k + 1]
         # outward normal of the distal wall of rib k is +s = -z; of the proximal wall of rib k + 1, +z
-        on_a = (np.abs(s_centre - s_a) < 1e-9) & (nz < -0.999)
-        on_b = (np.abs(s_centre - s_b) < 1e-9) & (nz > 0.999)
-        side[on_a] = 2 * k
-        side[on_b] = 2 * k + 1
+        side[(np.abs(s_centre - s_a) < 1e-9) & (nz < -0.999)] = 2 * k
+        side[(np.abs(s_centre - s_b) < 1e-9) & (nz > 0.999)] = 2 * k + 1
+    return pair_facing_faces(faces, mesh.nodes_m, side, window_m=window_m)
+
+
+def pair_facing_faces(
+    faces: FacetSet, nodes_m: np.ndarray, side: np.ndarray, *, window_m: float = DEFAULT_WINDOW_M
+) -> WallPairs:
+    """Candidate pairs between facing planar 9-node faces whose normals are along +-z.
+
+    Args:
+        faces: the boundary faces.
+        nodes_m: reference node positions (n_nodes, 3) (m).
+        side: per face, ``2 k`` or ``2 k + 1`` for the two surfaces of contact zone ``k``
+            (each touches only the other), -1 for faces that take no part.
+        window_m: reference in-plane (x, y) distance within which two faces are candidates (m).
+    """
+    if not (np.isfinite(window_m) and window_m > 0):
+        raise ValueError(f"window_m={window_m!r} is invalid: valid range is (0, inf)")
+    n_out = faces.n_faces
+    grid_nodes = np.full((n_out, 9), -1, dtype=np.int64)
+    sign = np.ones(n_out)
+    _, n_xi, n_eta, *_ = face_basis(np.array(0.5), np.array(0.5))
     for f in np.nonzero(side >= 0)[0]:
         nodes = faces.face_dofs[f]
-        perm = _grid_order(mesh.nodes_m[nodes], 2)
-        g = nodes[perm]
+        if nodes.size != 9:
+            raise ValueError("self-contact needs 9-node (hex27) faces")
+        g = nodes[_grid_order(nodes_m[nodes], 2)]
         grid_nodes[f] = g
-        x = mesh.nodes_m[g]
-        _, n_xi, n_eta, *_ = face_basis(np.array(0.5), np.array(0.5))
-        t1, t2 = n_xi @ x, n_eta @ x
-        sign[f] = 1.0 if np.dot(np.cross(t1, t2), faces.normal[f, 0]) > 0 else -1.0
-    # candidate pairs within the window, both passes
+        x = nodes_m[g]
+        sign[f] = 1.0 if np.dot(np.cross(n_xi @ x, n_eta @ x), faces.normal[f, 0]) > 0 else -1.0
     lo = np.full((n_out, 2), np.inf)
     hi = np.full((n_out, 2), -np.inf)
     walls = np.nonzero(side >= 0)[0]
-    xy = mesh.nodes_m[grid_nodes[walls]][..., :2]
+    xy = nodes_m[grid_nodes[walls]][..., :2]
     lo[walls], hi[walls] = xy.min(axis=1), xy.max(axis=1)
     slave, master = [], []
-    for k in range(geo.n_ribs - 1):
+    n_zones = int(side.max()) // 2 + 1 if walls.size else 0
+    for k in range(n_zones):
         a = np.nonzero(side == 2 * k)[0]
         b = np.nonzero(side == 2 * k + 1)[0]
         if a.size == 0 or b.size == 0:
             continue
         for sl, ms in ((a, b), (b, a)):
             gap = np.maximum(lo[sl][:, None, :] - hi[ms][None, :, :], lo[ms][None, :, :] - hi[sl][:, None, :])
-            near = np.all(gap <= window_m, axis=-1)
-            i, j = np.nonzero(near)
+            i, j = np.nonzero(np.all(gap <= window_m, axis=-1))
             slave.append(sl[i])
             master.append(ms[j])
     slave = np.concatenate(slave) if slave else np.zeros(0, dtype=np.int64)
@@ -205,9 +216,8 @@ def build_wall_pairs(mesh: FingerMesh, *, window_m: float = DEFAULT_WINDOW_M) ->
     counts = np.bincount(slave, minlength=n_out)
     k_max = int(counts.max()) if counts.size else 0
     slave_pairs = np.full((n_out, max(k_max, 1)), -1, dtype=np.int64)
-    order = np.argsort(slave, kind="stable")
     pos = np.zeros(n_out, dtype=np.int64)
-    for p in order:
+    for p in np.argsort(slave, kind="stable"):
         f = slave[p]
         slave_pairs[f, pos[f]] = p
         pos[f] += 1
@@ -219,7 +229,7 @@ def build_wall_pairs(mesh: FingerMesh, *, window_m: float = DEFAULT_WINDOW_M) ->
         master=master,
         pair_nodes=pair_nodes,
         slave_pairs=slave_pairs,
-        n_gaps=int(geo.n_ribs - 1),
+        n_gaps=n_zones,
     )
 
 

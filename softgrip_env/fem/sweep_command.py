@@ -6,8 +6,14 @@ are loaded when the command runs), so ``softgrip --help`` works without the ``fe
 
 Usage::
 
-    softgrip fem-sweep [--spacing-mm free|30|35|40] [--pressures-kpa 5:60:5]
-                       [--mesh coarse|default|fine] [--out FILE]
+    softgrip fem-sweep [--spacing-mm free|30|35|40] [--ball bonded|free] [--load-case paper|physical]
+                       [--[no-]self-contact] [--[no-]gravity] [--[no-]base-plate]
+                       [--pressures-kpa 5:60:5] [--mesh coarse|default|fine] [--out FILE]
+
+``--load-case paper`` (default) is the paper's Ansys set-up: no self-contact, no gravity, the
+finger meets only the ball. ``--load-case physical`` adds the rib walls' self-contact, gravity
+and the base plate as a contact surface. The three switches override the case one by one.
+``--ball free`` leaves the ball unbonded on the base plate (the lifting-ball case).
 
 ``--pressures-kpa`` takes ``start:stop:step`` (stop included) or a comma list (``5,10,20``).
 A killed sweep restarts from its last converged pressure when run again with the same options
@@ -25,7 +31,8 @@ from pathlib import Path
 from softgrip_env import units
 
 DEFAULT_OUT_DIR = Path("outputs") / "fem_sweeps"
-"""Where ``--out`` defaults to: ``outputs/fem_sweeps/free.csv`` or ``ball_rs<RS>.csv``."""
+"""Where ``--out`` defaults to: ``outputs/fem_sweeps/<load case>/free.csv``, ``ball_rs<RS>.csv``
+or ``free_ball_rs<RS>.csv``."""
 
 
 def parse_pressures_kpa(text: str) -> tuple[float, ...]:
@@ -79,6 +86,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "free bending without the ball (default: free)",
     )
     parser.add_argument(
+        "--ball",
+        choices=("bonded", "free"),
+        default="bonded",
+        help="the ball bonded to the base plate (static-ball case, default) or free on it (lifting-ball case)",
+    )
+    parser.add_argument(
+        "--load-case",
+        choices=("paper", "physical"),
+        default="paper",
+        help="paper: the paper's set-up (no self-contact, no gravity, no base-plate contact); physical: "
+        "rib-wall self-contact, gravity and the base plate as a contact surface (default: paper)",
+    )
+    for flag, what in (
+        ("self-contact", "frictionless contact of the facing rib walls"),
+        ("gravity", "the finger's and the ball's weight"),
+        ("base-plate", "the base plate under the ball as a frictional contact surface for the finger"),
+    ):
+        parser.add_argument(
+            f"--{flag}",
+            action=argparse.BooleanOptionalAction,
+            default=None,
+            help=f"{what} (default: as the load case sets it)",
+        )
+    parser.add_argument(
         "--pressures-kpa",
         default="5:60:5",
         help="chamber pressures in kPa: start:stop:step with stop included, or a comma list (default: 5:60:5)",
@@ -119,8 +150,20 @@ def config_from_args(args: argparse.Namespace):
     pressures = parse_pressures_kpa(args.pressures_kpa)
     kwargs = {}
     if args.ball_depth_mm is not None:
+        if spacing_mm is None:
+            raise ValueError(f"--ball-depth-mm={args.ball_depth_mm!r} applies to a ball case: --spacing-mm is free")
         kwargs["ball_center_depth_m"] = args.ball_depth_mm * units.MM
-    return SweepConfig(
+    if args.friction is not None and spacing_mm is None:
+        raise ValueError(f"--friction={args.friction!r} applies to a ball case: --spacing-mm is free")
+    if args.ball == "free" and spacing_mm is None:
+        raise ValueError("--ball=free needs a ball: give --spacing-mm (30, 35 or 40), not free")
+    for name in ("self_contact", "gravity", "base_plate"):
+        value = getattr(args, name, None)
+        if value is not None:
+            kwargs[name] = value
+    return SweepConfig.for_load_case(
+        args.load_case,
+        ball=args.ball,
         radial_spacing_m=None if spacing_mm is None else spacing_mm * units.MM,
         pressures_pa=tuple(p * units.KPA for p in pressures),
         mesh=args.mesh,
@@ -131,11 +174,16 @@ def config_from_args(args: argparse.Namespace):
     )
 
 
-def default_out_path(config) -> Path:
-    """``outputs/fem_sweeps/free.csv`` or ``outputs/fem_sweeps/ball_rs<RS>.csv``."""
+def sweep_file_name(config) -> str:
+    """``free.csv``, ``ball_rs<RS>.csv`` or ``free_ball_rs<RS>.csv``."""
     if config.radial_spacing_m is None:
-        return DEFAULT_OUT_DIR / "free.csv"
-    return DEFAULT_OUT_DIR / f"ball_rs{config.radial_spacing_m / units.MM:g}.csv"
+        return "free.csv"
+    return f"{config.case}_rs{config.radial_spacing_m / units.MM:g}.csv"
+
+
+def default_out_path(config) -> Path:
+    """``outputs/fem_sweeps/<load case>/<sweep_file_name>``."""
+    return DEFAULT_OUT_DIR / config.load_case / sweep_file_name(config)
 
 
 def run_from_args(args: argparse.Namespace) -> int:

@@ -40,9 +40,10 @@ SHIPPED = (
 
 GOLDEN = (
     ("paper", "free", "bonded", "10,30"),
-    ("physical", "free", "bonded", "10,30,60"),
+    ("paper", "30", "bonded", "30"),
     ("paper", "30", "free", "20,30"),
-    ("physical", "30", "bonded", "25"),
+    ("physical", "free", "bonded", "10,30,60"),
+    ("physical", "30", "free", "25"),
 )
 """The coarse golden set: (load case, spacing, ball, pressures in kPa)."""
 

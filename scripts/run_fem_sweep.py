@@ -24,28 +24,10 @@ os.environ.setdefault("MKL_NUM_THREADS", "2")
 os.environ.setdefault("OMP_NUM_THREADS", "2")
 
 from softgrip_env.fem import sweep_command  # noqa: E402
+from softgrip_env.fem.shipped import GOLDEN, shipped_set  # noqa: E402
 
 SHIPPED_DIR = Path(__file__).resolve().parents[1] / "calibration" / "fem_sweeps"
 GOLDEN_DIR = Path(__file__).resolve().parents[1] / "tests" / "golden" / "fem"
-SHIPPED = (
-    ("free", "bonded"),
-    ("30", "bonded"),
-    ("35", "bonded"),
-    ("40", "bonded"),
-    ("30", "free"),
-    ("35", "free"),
-    ("40", "free"),
-)
-"""The shipped sweeps of each load case: free bending, static ball and free ball per spacing."""
-
-GOLDEN = (
-    ("paper", "free", "bonded", "10,30"),
-    ("paper", "30", "bonded", "30"),
-    ("paper", "30", "free", "20,30"),
-    ("physical", "free", "bonded", "10,30,60"),
-    ("physical", "30", "free", "25"),
-)
-"""The coarse golden set: (load case, spacing, ball, pressures in kPa)."""
 
 
 def shipped_dir(load_case: str) -> Path:
@@ -53,15 +35,10 @@ def shipped_dir(load_case: str) -> Path:
     return SHIPPED_DIR if load_case == "paper" else SHIPPED_DIR / load_case
 
 
-def golden_name(load_case: str, spacing: str, ball: str) -> str:
-    """File name of one golden sweep."""
-    kind = "free" if spacing == "free" else ("free_ball" if ball == "free" else "ball") + f"_rs{spacing}"
-    return f"{load_case}_{kind}.csv"
-
-
-def _run(args, load_case, spacing, ball, pressures, mesh, out) -> int:
-    args.load_case, args.spacing_mm, args.ball = load_case, spacing, ball
-    args.pressures_kpa, args.mesh, args.out = pressures, mesh, str(out)
+def _run(args, spec, out) -> int:
+    args.load_case, args.ball, args.mesh, args.out = spec.load_case, spec.ball, spec.mesh, str(out)
+    args.spacing_mm = "free" if spec.spacing_mm is None else f"{spec.spacing_mm:g}"
+    args.pressures_kpa = ",".join(f"{p:g}" for p in spec.pressures_kpa)
     args.self_contact = args.gravity = args.base_plate = None
     return sweep_command.run_from_args(args)
 
@@ -80,19 +57,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     status = 0
     if args.golden:
-        for load_case, spacing, ball, pressures in GOLDEN:
-            out = GOLDEN_DIR / golden_name(load_case, spacing, ball)
-            status = max(status, _run(args, load_case, spacing, ball, pressures, "coarse", out))
+        for spec in GOLDEN:
+            status = max(status, _run(args, spec, GOLDEN_DIR / spec.golden_name))
         return status
     if args.shipped is None:
         return sweep_command.run_from_args(args)
     only = None if args.only is None else set(args.only.split(","))
-    for spacing, ball in SHIPPED:
-        name = golden_name(args.shipped, spacing, ball).split("_", 1)[1]
-        if only is not None and name not in only:
-            continue
-        out = shipped_dir(args.shipped) / name
-        status = max(status, _run(args, args.shipped, spacing, ball, "5:60:5", "default", out))
+    for spec in shipped_set(args.shipped):
+        if only is None or spec.file_name in only:
+            status = max(status, _run(args, spec, shipped_dir(args.shipped) / spec.file_name))
     return status
 
 

@@ -1,0 +1,79 @@
+"""The FEM sweep sets the project ships: what each file is, so the scripts that make them and
+the tests that check them agree.
+
+* ``calibration/fem_sweeps/``: the paper's load case, and ``calibration/fem_sweeps/physical/``
+  the physical one (:data:`softgrip_env.fem.sweep.LOAD_CASES`): free bending, the static ball
+  and the free ball at RS 30 / 35 / 40 mm, 5..60 kPa in 5 kPa steps, default mesh.
+* ``tests/golden/fem/``: a few coarse-mesh sweeps of both load cases that the test suite runs
+  again with the current code and compares to 1e-6 relative, so FEM code cannot drift from
+  the shipped data unnoticed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from softgrip_env import units
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """One sweep of a set.
+
+    Attributes:
+        load_case: ``"paper"`` or ``"physical"``.
+        spacing_mm: radial spacing (mm), or None for free bending.
+        ball: ``"bonded"`` or ``"free"``.
+        pressures_kpa: the pressures (kPa).
+        mesh: mesh level.
+    """
+
+    load_case: str
+    spacing_mm: float | None
+    ball: str = "bonded"
+    pressures_kpa: tuple[float, ...] = tuple(float(p) for p in range(5, 61, 5))
+    mesh: str = "default"
+
+    @property
+    def file_name(self) -> str:
+        """``free.csv``, ``ball_rs<RS>.csv`` or ``free_ball_rs<RS>.csv``."""
+        if self.spacing_mm is None:
+            return "free.csv"
+        kind = "free_ball" if self.ball == "free" else "ball"
+        return f"{kind}_rs{self.spacing_mm:g}.csv"
+
+    @property
+    def golden_name(self) -> str:
+        """The file name in the golden set: the load case, then :attr:`file_name`."""
+        return f"{self.load_case}_{self.file_name}"
+
+    def config(self, **kwargs):
+        """The :class:`~softgrip_env.fem.sweep.SweepConfig` of this sweep."""
+        from softgrip_env.fem.sweep import SweepConfig
+
+        return SweepConfig.for_load_case(
+            self.load_case,
+            radial_spacing_m=None if self.spacing_mm is None else self.spacing_mm * units.MM,
+            ball=self.ball,
+            pressures_pa=tuple(p * units.KPA for p in self.pressures_kpa),
+            mesh=self.mesh,
+            **kwargs,
+        )
+
+
+def shipped_set(load_case: str) -> tuple[SweepSpec, ...]:
+    """The seven shipped sweeps of a load case."""
+    specs = [SweepSpec(load_case, None)]
+    specs += [SweepSpec(load_case, rs) for rs in (30.0, 35.0, 40.0)]
+    specs += [SweepSpec(load_case, rs, "free") for rs in (30.0, 35.0, 40.0)]
+    return tuple(specs)
+
+
+GOLDEN = (
+    SweepSpec("paper", None, pressures_kpa=(10.0, 30.0), mesh="coarse"),
+    SweepSpec("paper", 30.0, pressures_kpa=(30.0,), mesh="coarse"),
+    SweepSpec("paper", 30.0, "free", pressures_kpa=(20.0, 30.0), mesh="coarse"),
+    SweepSpec("physical", None, pressures_kpa=(10.0, 30.0, 60.0), mesh="coarse"),
+    SweepSpec("physical", 30.0, "free", pressures_kpa=(25.0,), mesh="coarse"),
+)
+"""The coarse golden set (about 6 minutes on 2 cores)."""

@@ -48,6 +48,44 @@ def test_default_output_names_follow_the_shipped_files():
     assert b.radial_spacing_m == pytest.approx(0.035)
 
 
+def test_free_ball_output_name_and_load_case_folder():
+    """``--ball free`` writes free_ball_rs<RS>.csv, under the load case's folder."""
+    c = sweep_command.config_from_args(_parse(sweep_command, ["--spacing-mm", "30", "--ball", "free"]))
+    assert c.case == "free_ball"
+    assert sweep_command.default_out_path(c).parts[-2:] == ("paper", "free_ball_rs30.csv")
+
+
+def test_load_case_sets_the_switches_and_each_switch_overrides_it():
+    """``--load-case physical`` turns on self-contact, gravity and the base plate; a single
+    ``--no-gravity`` turns off only gravity, which makes the case ``custom``."""
+    phys = sweep_command.config_from_args(_parse(sweep_command, ["--load-case", "physical", "--spacing-mm", "30"]))
+    assert (phys.self_contact, phys.gravity, phys.base_plate) == (True, True, True)
+    assert phys.load_case == "physical"
+    paper = sweep_command.config_from_args(_parse(sweep_command, []))
+    assert (paper.self_contact, paper.gravity, paper.base_plate, paper.load_case) == (False, False, False, "paper")
+    custom = sweep_command.config_from_args(
+        _parse(sweep_command, ["--load-case", "physical", "--no-gravity", "--spacing-mm", "30"])
+    )
+    assert (custom.self_contact, custom.gravity, custom.base_plate) == (True, False, True)
+    assert custom.load_case == "custom"
+    assert custom.to_dict()["load_case"] == "custom"
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["--ball", "free"], "--ball"),
+        (["--ball-depth-mm", "40"], "--ball-depth-mm"),
+        (["--friction", "0.3"], "--friction"),
+    ],
+)
+def test_ball_options_without_a_ball_are_refused_by_name(argv, flag):
+    """Options that only apply to a ball case name themselves when given for free bending,
+    instead of being silently ignored."""
+    with pytest.raises(ValueError, match=flag):
+        sweep_command.config_from_args(_parse(sweep_command, argv))
+
+
 def test_bad_arguments_exit_with_status_2_and_write_nothing(tmp_path, capsys):
     """An invalid spacing is reported on stderr, no file appears, the status is 2."""
     out = tmp_path / "x.csv"

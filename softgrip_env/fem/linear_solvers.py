@@ -53,6 +53,11 @@ class LinearSolver:
         """
         raise NotImplementedError
 
+    def resolve(self, rhs: np.ndarray) -> np.ndarray | None:
+        """Solve with the last factorisation again (a back-substitution only), or None when the
+        backend keeps no factorisation."""
+        return None
+
     def release(self) -> None:
         """Free factorisation memory."""
 
@@ -107,13 +112,25 @@ class PardisoSolver(LinearSolver):
             self._pattern[mtype] = (a.indptr, a.indices)
         s.set_phase(23)  # numerical factorisation + solve (+ iterative refinement)
         x = s._call_pardiso(a, b)
+        self._last = (mtype, a)
         return x.ravel()
+
+    def resolve(self, rhs):
+        last = getattr(self, "_last", None)
+        if last is None:
+            return None
+        mtype, a = last
+        s = self._solver(mtype)
+        s.set_phase(33)  # solve with the stored factors
+        b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(-1, 1))
+        return s._call_pardiso(a, b).ravel()
 
     def release(self) -> None:
         for s in self._solvers.values():
             s.free_memory(everything=True)
         self._solvers.clear()
         self._pattern.clear()
+        self._last = None
 
 
 class UmfpackSolver(LinearSolver):
@@ -160,7 +177,15 @@ class SuperLUSolver(LinearSolver):
 
         a = _full_from_upper(matrix) if symmetric_upper else matrix
         lu = splu(a.tocsc(), permc_spec="COLAMD")
+        self._lu = lu
         return lu.solve(np.asarray(rhs, dtype=float))
+
+    def resolve(self, rhs):
+        lu = getattr(self, "_lu", None)
+        return None if lu is None else lu.solve(np.asarray(rhs, dtype=float))
+
+    def release(self) -> None:
+        self._lu = None
 
 
 _CLASSES = {

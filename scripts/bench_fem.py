@@ -2,6 +2,12 @@
 
     python scripts/bench_fem.py                      # free + RS 30/35/40 at the default mesh
     python scripts/bench_fem.py --mesh coarse --cases free,40 --out outputs/bench_fem_coarse.json
+    python scripts/bench_fem.py --load-cases paper,physical --cases free,30,fb30 --baseline ../old
+
+Cases: ``free``, a spacing in mm (the static ball) or ``fb<RS>`` (the free ball). With
+``--baseline DIR`` (another checkout of the project) each paper-case sweep is also run with that
+tree's code, in the same invocation, so that the speed of two versions is compared side by side
+on one machine state.
 
 Each sweep runs in its own Python process, so that its peak resident memory
 (``resource.getrusage``) is its own. The JSON (default ``outputs/bench_fem.json``) holds per
@@ -29,17 +35,20 @@ os.environ.setdefault("OMP_NUM_THREADS", "2")
 TARGET_S = {"free": 180.0, "ball": 300.0}
 
 
-def _worker(case: str, mesh: str) -> dict:
+def _worker(case: str, mesh: str, load_case: str = "paper") -> dict:
     from softgrip_env import units
     from softgrip_env.fem.sweep import SweepConfig, run_pressure_sweep
 
-    spacing = None if case == "free" else float(case) * units.MM
+    ball = "free" if case.startswith("fb") else "bonded"
+    rs = case[2:] if case.startswith("fb") else case
+    spacing = None if rs == "free" else float(rs) * units.MM
     t0 = time.perf_counter()
-    result = run_pressure_sweep(SweepConfig(radial_spacing_m=spacing, mesh=mesh))
+    result = run_pressure_sweep(SweepConfig.for_load_case(load_case, radial_spacing_m=spacing, mesh=mesh, ball=ball))
     wall = time.perf_counter() - t0
     rows = result.csv_rows()
     return {
         "case": case,
+        "load_case": load_case,
         "mesh": mesh,
         "wall_s": wall,
         "setup_s": result.setup_s,
@@ -70,29 +79,46 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default")
     parser.add_argument("--cases", default="free,30,35,40", help="comma list of free and spacings in mm")
     parser.add_argument("--out", default=str(Path("outputs") / "bench_fem.json"))
+    parser.add_argument("--load-cases", default="paper", help="comma list of paper, physical")
+    parser.add_argument("--baseline", default=None, help="another checkout whose code also runs the paper cases")
     parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--worker-load-case", default="paper", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker is not None:
-        print(json.dumps(_worker(args.worker, args.mesh)))
+        print(json.dumps(_worker(args.worker, args.mesh, args.worker_load_case)))
         return 0
 
     from softgrip_env.io_utils import atomic_write_json
 
     load_before = os.getloadavg()
     runs = []
-    for case in [c.strip() for c in args.cases.split(",") if c.strip()]:
-        cmd = [sys.executable, __file__, "--worker", case, "--mesh", args.mesh]
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    jobs = []
+    for load_case in [c.strip() for c in args.load_cases.split(",") if c.strip()]:
+        for case in [c.strip() for c in args.cases.split(",") if c.strip()]:
+            jobs.append((load_case, case, None))
+            if args.baseline and load_case == "paper" and not case.startswith("fb"):
+                jobs.append((load_case, case, str(Path(args.baseline).resolve())))
+    for load_case, case, tree in jobs:
+        script = __file__ if tree is None else str(Path(tree) / "scripts" / "bench_fem.py")
+        cmd = [sys.executable, script, "--worker", case, "--mesh", args.mesh]
+        if tree is None:
+            cmd += ["--worker-load-case", load_case]
+        env = dict(os.environ)
+        if tree is not None:
+            env["PYTHONPATH"] = tree
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
         if proc.returncode != 0:
             print(proc.stderr, file=sys.stderr)
             return proc.returncode
         run = json.loads(proc.stdout.strip().splitlines()[-1])
+        run["code"] = "this checkout" if tree is None else f"baseline ({Path(tree).name})"
+        run["load_case"] = load_case
         kind = "free" if case == "free" else "ball"
         run["target_s"] = TARGET_S[kind] if args.mesh == "default" else None
         run["meets_target"] = None if run["target_s"] is None else run["wall_s"] <= run["target_s"]
         runs.append(run)
         print(
-            f"{case:>5}: {run['wall_s']:6.1f} s  ({run['n_dofs']} dofs, {run['newton_iterations_total']} Newton "
+            f"{load_case:>8} {case:>5} [{run['code']}]: {run['wall_s']:6.1f} s  ({run['n_dofs']} dofs, {run['newton_iterations_total']} Newton "
             f"iterations, assembly {run['assembly_s']:.1f} s, linear solves {run['linear_solve_s']:.1f} s, "
             f"peak {run['peak_rss_mb']:.0f} MB, {run['solver_backend']})"
         )

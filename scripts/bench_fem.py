@@ -118,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
         run["meets_target"] = None if run["target_s"] is None else run["wall_s"] <= run["target_s"]
         runs.append(run)
         print(
-            f"{load_case:>8} {case:>5} [{run['code']}]: {run['wall_s']:6.1f} s  ({run['n_dofs']} dofs, {run['newton_iterations_total']} Newton "
+            f"{load_case:>8} {case:>5} [{run['code']}]: {run['wall_s']:6.1f} s  ({run['n_dofs']} dofs, "
+            f"{run['newton_iterations_total']} Newton "
             f"iterations, assembly {run['assembly_s']:.1f} s, linear solves {run['linear_solve_s']:.1f} s, "
             f"peak {run['peak_rss_mb']:.0f} MB, {run['solver_backend']})"
         )

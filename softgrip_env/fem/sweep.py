@@ -33,6 +33,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -655,7 +656,18 @@ def _save_checkpoint(path: Path, config: SweepConfig, state: SolverState, steps:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _load_checkpoint(path: Path, config: SweepConfig):
+class CorruptCheckpointWarning(UserWarning):
+    """A checkpoint could not be read; it was set aside and the sweep starts over."""
+
+
+def _load_checkpoint(path: Path, config: SweepConfig, n_free: int, contact_shape: tuple[int, ...]):
+    """The state and steps saved in ``path`` for ``config``, or None.
+
+    None when there is no checkpoint or it belongs to another configuration. A checkpoint that
+    cannot be read (truncated, empty, bad CRC, wrong shapes for this mesh) is renamed to
+    ``<name>.corrupt`` with a :class:`CorruptCheckpointWarning` naming it and the cause, so
+    that the rerun starts over instead of failing until the file is removed by hand.
+    """
     if not path.exists():
         return None
     try:
@@ -667,22 +679,39 @@ def _load_checkpoint(path: Path, config: SweepConfig):
             prev = data["previous_u_free"].copy() if "previous_u_free" in data else None
             anchor = data["anchor_m"].copy() if "anchor_m" in data else None
             plate_anchor = data["plate_anchor_m"].copy() if "plate_anchor_m" in data else None
-    except (OSError, ValueError, KeyError, json.JSONDecodeError):
-        return None
-    steps = []
-    for st in meta["steps"]:
-        o = dict(st["outputs"])
-        o["tip_displacement_m"] = np.asarray(o["tip_displacement_m"])
-        o["contact_force_n"] = np.asarray(o["contact_force_n"])
-        steps.append(
-            StepRecord(
-                outputs=StepOutputs(**o),
-                newton_iterations=st["newton_iterations"],
-                increments=st["increments"],
-                wall_s=st["wall_s"],
-                residual_ratios=st["residual_ratios"],
+        for name, a, shape in (
+            ("u_free", u, (n_free,)),
+            ("previous_u_free", prev, (n_free,)),
+            ("anchor_m", anchor, contact_shape),
+            ("plate_anchor_m", plate_anchor, contact_shape),
+        ):
+            if a is not None and (a.shape != shape or not np.all(np.isfinite(a))):
+                raise ValueError(f"{name} has shape {a.shape} or non-finite values; expected {shape}")
+        steps = []
+        for st in meta["steps"]:
+            o = dict(st["outputs"])
+            o["tip_displacement_m"] = np.asarray(o["tip_displacement_m"])
+            o["contact_force_n"] = np.asarray(o["contact_force_n"])
+            steps.append(
+                StepRecord(
+                    outputs=StepOutputs(**o),
+                    newton_iterations=st["newton_iterations"],
+                    increments=st["increments"],
+                    wall_s=st["wall_s"],
+                    residual_ratios=st["residual_ratios"],
+                )
             )
+        pressure = float(meta["pressure_pa"])
+    except Exception as exc:  # any unreadable content: zip, npy, JSON, keys, types, shapes
+        aside = path.with_name(path.name + ".corrupt")
+        os.replace(path, aside)
+        warnings.warn(
+            f"FEM checkpoint {path} could not be read ({type(exc).__name__}: {exc}); moved to {aside}, "
+            "starting the sweep over",
+            CorruptCheckpointWarning,
+            stacklevel=3,
         )
+        return None
     contact = None
     if anchor is not None or plate_anchor is not None:
         from softgrip_env.fem.model import ContactHistory
@@ -692,7 +721,7 @@ def _load_checkpoint(path: Path, config: SweepConfig):
 
         contact = ContactHistory(ball=_state(anchor), plate=_state(plate_anchor))
     state = SolverState(
-        pressure_pa=meta["pressure_pa"],
+        pressure_pa=pressure,
         u_free=u,
         contact=contact,
         previous_pressure_pa=meta["previous_pressure_pa"],
@@ -756,7 +785,7 @@ def run_pressure_sweep(
     steps: list[StepRecord] = []
     resumed = None
     if ckpt is not None:
-        loaded = _load_checkpoint(ckpt, config)
+        loaded = _load_checkpoint(ckpt, config, model.n_free, mesh.outer.da.shape + (3,))
         if loaded is not None:
             state, steps = loaded
             resumed = state.pressure_pa

@@ -146,6 +146,8 @@ class ContactEval:
         k_fc: with a translating sphere, ``dR_face / dc`` per active face, (n_act, 3 m, 3) (N/m).
         k_cf: ``dR_c / du_face`` per active face, (n_act, 3, 3 m) (N/m).
         k_cc: each active face's share of ``dR_c / dc``, (n_act, 3, 3) (N/m).
+        traction_pa: traction on the finger at every point, (n_faces, n_qp, 3) (Pa); zero where
+            a point is out of contact.
     """
 
     r_f: np.ndarray
@@ -161,6 +163,7 @@ class ContactEval:
     k_fc: np.ndarray | None = None
     k_cf: np.ndarray | None = None
     k_cc: np.ndarray | None = None
+    traction_pa: np.ndarray | None = None
 
     @property
     def active(self) -> bool:
@@ -236,6 +239,7 @@ def evaluate(
             k_fc=np.zeros((0, 3 * nd, 3)) if (moving and tangent) else None,
             k_cf=np.zeros((0, 3, 3 * nd)) if (moving and tangent) else None,
             k_cc=np.zeros((0, 3, 3)) if (moving and tangent) else None,
+            traction_pa=np.zeros_like(x),
         )
     xa = x[fidx]
     n = n_all[fidx]
@@ -302,7 +306,14 @@ def evaluate(
         k_fc=k_fc,
         k_cf=k_cf,
         k_cc=k_cc,
+        traction_pa=_scatter_traction(x.shape, fidx, t * a[..., None]),
     )
+
+
+def _scatter_traction(shape, fidx: np.ndarray, t: np.ndarray) -> np.ndarray:
+    out = np.zeros(shape)
+    out[fidx] = t
+    return out
 
 
 def committed_state(

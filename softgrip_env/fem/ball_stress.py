@@ -201,3 +201,33 @@ def _von_mises(mesh, basis, u: np.ndarray, lam: float, mu: float) -> tuple[np.nd
     nodal /= count[:, None, None]
     dev = nodal - np.trace(nodal, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
     return np.sqrt(1.5 * np.einsum("nij,nij->n", dev, dev)), vol_avg
+
+
+def ball_loads_from_contact(gripper, faces, contact, ball_rise_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The fingers' point loads on the ball from one finger's half-model contact state.
+
+    The half model's contact tractions (on the finger) are reversed, mirrored across the finger's
+    symmetry plane and rotated to each of the gripper's fingers.
+
+    Args:
+        gripper: the :class:`~softgrip_env.geometry.gripper.GripperGeometry`.
+        faces: the outer faces the contact was evaluated on.
+        contact: the converged :class:`~softgrip_env.fem.contact.ContactEval` (with tractions).
+        ball_rise_m: the free ball's vertical displacement (m).
+
+    Returns:
+        ``(points_m, forces_n)`` relative to the ball centre, in the gripper frame (z up), (n, 3).
+    """
+    act = contact.pressure_pa > 0
+    centre = gripper.ball_offset_in_finger_frame_m() + np.array([0.0, 0.0, ball_rise_m])
+    p_half = contact.x_m[act] - centre
+    f_half = -contact.traction_pa[act] * faces.da[act][:, None]
+    mirror = np.array([1.0, -1.0, 1.0])
+    p_f = np.concatenate([p_half, p_half * mirror])
+    f_f = np.concatenate([f_half, f_half * mirror])
+    pts, frc = [], []
+    for i in range(gripper.n_fingers):
+        rot = gripper.finger_rotation(i)
+        pts.append(p_f @ rot.T)
+        frc.append(f_f @ rot.T)
+    return np.concatenate(pts), np.concatenate(frc)

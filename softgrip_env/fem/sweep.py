@@ -393,6 +393,7 @@ class SweepResult:
         mesh: the mesh (kept for VTU export and field post-processing).
         final_u_nodes: nodal displacements at the last pressure (n_nodes, 3) (m).
         final_vm_nodes_pa: nodal von Mises stress at the last pressure (n_nodes,) (Pa).
+        final_evaluation: the converged evaluation at the last pressure (contacts included).
     """
 
     config: SweepConfig
@@ -408,6 +409,7 @@ class SweepResult:
     mesh: object = None
     final_u_nodes: np.ndarray | None = None
     final_vm_nodes_pa: np.ndarray | None = None
+    final_evaluation: object = None
 
     # ------------------------------------------------------------------ CSV
     def csv_rows(self) -> list[dict]:
@@ -793,7 +795,7 @@ def run_pressure_sweep(
     if keep_fields and steps:
         fields = None  # fields of checkpointed steps are not stored; do not return a partial list
 
-    final_u = final_vm = None
+    final_u = final_vm = final_ev = None
     todo = [p for p in config.pressures_pa if p > state.pressure_pa * (1 + 1e-12)]
     label = "free" if law is None else f"{config.case} RS {config.radial_spacing_m / units.MM:g} mm"
     label = f"{config.load_case}: {label}"
@@ -834,6 +836,7 @@ def run_pressure_sweep(
             if fields is not None:
                 fields.append(u_nodes)
             final_u = u_nodes
+            final_ev = ev
             if ckpt is not None:
                 _save_checkpoint(ckpt, config, state, steps)
             bar.set_postfix_str(
@@ -881,6 +884,7 @@ def run_pressure_sweep(
         mesh=mesh,
         final_u_nodes=final_u,
         final_vm_nodes_pa=final_vm,
+        final_evaluation=final_ev,
     )
 
 

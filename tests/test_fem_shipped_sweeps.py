@@ -121,3 +121,72 @@ def test_at_a_given_pressure_a_smaller_spacing_gives_a_higher_average_ball_stres
     finger meets the ball with a wider patch at RS 30 mm.)"""
     s = {rs: _read(rs)[1]["ball_stress_avg_kpa"][-1] for rs in (30, 35, 40)}
     assert s[30] > s[35] > s[40] > 0
+
+
+# ---------------------------------------------------------------------- both load cases
+LOAD_CASE_DIRS = {"paper": SWEEPS, "physical": SWEEPS / "physical"}
+ALL_FILES = ("free", "ball_rs30", "ball_rs35", "ball_rs40", "free_ball_rs30", "free_ball_rs35", "free_ball_rs40")
+
+
+def _read_case(load_case: str, name: str) -> tuple[dict, dict[str, np.ndarray]]:
+    path = LOAD_CASE_DIRS[load_case] / f"{name}.csv"
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    cols = {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0] if k != "case"}
+    cols["case"] = np.array([r["case"] for r in rows])
+    return json.loads(path.with_suffix(".json").read_text()), cols
+
+
+@pytest.mark.parametrize("load_case", list(LOAD_CASE_DIRS))
+@pytest.mark.parametrize("name", ALL_FILES)
+def test_every_shipped_sweep_names_its_load_case_and_case(load_case, name):
+    """Each of the seven sweeps of both load cases is shipped with the agreed columns, the
+    twelve pressures, and a sidecar naming the load case, its switches and the ball mode."""
+    meta, cols = _read_case(load_case, name)
+    cfg = meta["config"]
+    assert cfg["load_case"] == load_case
+    assert cfg["self_contact"] is (load_case == "physical")
+    assert (cfg["gravity_m_s2"] is not None) is (load_case == "physical")
+    expected_case = "free" if name == "free" else ("free_ball" if name.startswith("free_ball") else "ball")
+    assert set(cols["case"]) == {expected_case}
+    assert np.allclose(cols["pressure_kpa"], np.arange(5, 61, 5))
+    assert meta["mesh"]["level"] == "default"
+
+
+@pytest.mark.parametrize("name", ALL_FILES)
+def test_physical_rib_walls_overlap_less_than_two_percent_of_their_thickness(name):
+    """With self-contact the walls touch (from about 10 kPa) but never pass through each other:
+    the remaining penalty overlap stays below 2 % of the 1 mm wall at every pressure."""
+    meta, cols = _read_case("physical", name)
+    t_mm = meta["config"]["geometry"]["wall_thickness_m"] * 1e3
+    assert cols["self_contact_overlap_max_mm"].max() > 0
+    assert cols["self_contact_overlap_max_mm"].max() < 0.02 * t_mm
+    assert cols["min_rib_gap_mm"].min() > -0.02 * t_mm
+
+
+@pytest.mark.parametrize("load_case", list(LOAD_CASE_DIRS))
+@pytest.mark.parametrize("spacing", [30, 35, 40])
+def test_free_ball_is_at_rest_before_contact_and_only_contact_moves_it(load_case, spacing):
+    """The free ball does not move before a finger touches it (without gravity nothing acts on
+    it; with gravity it rests on the plate, which carries its weight, 5.04 N, sinking it by
+    about 0.5 um); after contact it moves by the fingers' forces alone."""
+    meta, cols = _read_case(load_case, f"free_ball_rs{spacing}")
+    before = cols["in_contact"] == 0
+    rise = cols["ball_rise_mm"]
+    assert np.all(np.abs(rise[before]) < 1e-3)
+    if load_case == "physical":
+        steel_ball_weight_n = 7850.0 * 4.0 / 3.0 * np.pi * 0.025**3 * 9.81  # 50 mm steel ball
+        assert np.allclose(cols["ball_plate_force_n"][before], steel_ball_weight_n, rtol=1e-6)
+    else:
+        assert np.all(cols["ball_plate_force_n"] == 0.0)
+
+
+def test_fem_summary_page_is_current():
+    """calibration/fem_sweeps/summary.md is what scripts/fem_summary.py makes from the shipped
+    sweeps now (regenerate it with the data)."""
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "fem_summary.py"
+    res = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr

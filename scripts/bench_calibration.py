@@ -14,6 +14,7 @@ from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import FitConfig, fit_actuation
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.finger_models import registry
 
 SWEEPS = ("free.csv", "ball_rs30.csv", "ball_rs35.csv", "ball_rs40.csv")
 
@@ -24,7 +25,7 @@ def main() -> int:
     args = ap.parse_args()
     sweeps = [read_sweep(paths.sweeps_dir() / name) for name in SWEEPS]
     result = {"cpu_count": os.cpu_count(), "load_average_1_5_15_before": list(os.getloadavg()), "models": {}}
-    for fm in ("chain", "rod"):
+    for fm in registry.names():
         r = fit_actuation(sweeps, ActuationParams(finger_model=fm), FitConfig(finger_model=fm), progress=False)
         result["models"][fm] = {"fit_time_s": r.fit_time_s, "iterations": r.iterations, "objective": r.objective}
         print(f"{fm}: {r.fit_time_s:.1f} s, {r.iterations} iterations, objective {r.objective:.3g}")

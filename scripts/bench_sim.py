@@ -20,11 +20,12 @@ from pathlib import Path
 
 import mujoco
 
-from softgrip_env import __version__
+from softgrip_env._version import __version__
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_model
 from softgrip_env.mjcf.control import set_chamber_pressures, set_mount_lift, warning_counts
+from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
 
 BALL_DENSITY_KG_M3 = 100.0
@@ -70,7 +71,7 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=2000, help="physics steps per model per round")
     args = ap.parse_args()
 
-    models = {fm: _grasped_state(fm) for fm in ("chain", "rod")}
+    models = {fm: _grasped_state(fm) for fm in registry.names()}
     samples: dict[str, list[float]] = {fm: [] for fm in models}
     for _ in range(args.rounds):
         for fm, (m, d, _q) in models.items():

@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     from softgrip_env.geometry import FingerGeometry
     from softgrip_env.io_utils import atomic_write_json, atomic_write_text
     from softgrip_env.materials import KE_575_U
+    from softgrip_env.mjcf.finger_models import registry
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--levels", default="coarse,default")
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             }
         )
         print(rows[-1], flush=True)
-    for fm in ("chain", "rod"):
+    for fm in registry.names():
         d = mujoco_droop_m(fm)
         rows.append(
             {

@@ -1,14 +1,22 @@
 """softgrip_env: a MuJoCo 4 + Gymnasium three-finger soft pneumatic gripper, calibrated to an embedded FEM.
 
-``import softgrip_env`` registers the Gymnasium tasks and stays light: the public names below
-are imported on first use, so ``MUJOCO_GL`` can still be chosen after importing the package.
+``import softgrip_env`` makes the Gymnasium tasks available and stays light:
+
+* the tasks are registered as soon as gymnasium is imported in the process: at once when it
+  already is, otherwise by :mod:`softgrip_env._gym_hook` when it is first imported. So
+  ``import softgrip_env; import gymnasium as gym; gym.make("SoftGrip/...")`` works in either
+  order, and a user of :mod:`softgrip_env.fem` (which needs no Gymnasium) never loads it;
+* the public names below are imported on first use, so ``MUJOCO_GL`` can still be chosen after
+  importing the package (mujoco reads it when it is imported).
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
-__version__ = "0.1.0"
+from softgrip_env._gym_hook import register_when_gymnasium_loads
+from softgrip_env._version import __version__
 
 __all__ = ["ActuationParams", "FingerGeometry", "GripperGeometry", "__version__", "build_model"]
 
@@ -22,18 +30,10 @@ _LAZY = {
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'softgrip_env' has no attribute {name!r}")
 
 
-def _register() -> None:
-    from softgrip_env.envs.registration import register_all
-
-    register_all()
-
-
-_register()
+register_when_gymnasium_loads()

@@ -15,6 +15,8 @@ import importlib.util
 import os
 import sys
 
+from softgrip_env._version import __version__
+
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "build-assets": (
@@ -59,8 +61,6 @@ def choose_gl_backend() -> str:
 
 
 def _parser(available: dict[str, tuple[str, str]]) -> argparse.ArgumentParser:
-    from softgrip_env import __version__
-
     parser = argparse.ArgumentParser(prog="softgrip", description="Soft pneumatic gripper simulation (softgrip_env).")
     parser.add_argument("--version", action="version", version=f"softgrip_env {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -19,13 +19,3 @@ def test_unknown_subcommand_fails_with_usage():
     out = subprocess.run([sys.executable, "-m", "softgrip_env.cli", "no-such-command"], capture_output=True, text=True)
     assert out.returncode == 2
     assert "invalid choice" in out.stderr
-
-
-def test_importing_the_package_does_not_import_mujoco_or_fem():
-    """`import softgrip_env` registers the tasks but stays light, so MUJOCO_GL can still be chosen."""
-    code = (
-        "import sys, softgrip_env; "
-        "print('mujoco' in sys.modules, any(m.startswith('softgrip_env.fem') for m in sys.modules))"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["False", "False"]

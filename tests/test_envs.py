@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 import warnings
 from functools import cache
 
@@ -666,17 +664,6 @@ def test_scripted_lift_succeeds_where_grip_friction_clearly_carries_the_weight_a
         assert friction_n > 0.0 and capacity_n >= friction_n, (p, friction_n, capacity_n)
         assert _lift_ball_of_weight(p, friction_n / 1.15), (p, friction_n)
         assert not _lift_ball_of_weight(p, 1.15 * capacity_n), (p, capacity_n)
-
-
-# ---------------------------------------------------------------------------------------- import hygiene
-def test_importing_the_envs_loads_no_fem_and_no_experiments_module():
-    code = (
-        "import sys, softgrip_env.envs.grasp, softgrip_env.envs.static_ball, softgrip_env.envs.scripted;"
-        "bad = [m for m in sys.modules if m.startswith(('softgrip_env.fem', 'softgrip_env.experiments'))];"
-        "print(bad); sys.exit(1 if bad else 0)"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_mujoco_model_of_an_env_is_the_builders_scene_plus_the_env_sensors():

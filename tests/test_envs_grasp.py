@@ -18,6 +18,7 @@ from softgrip_env.envs.objects import ObjectDistribution, ObjectSpec, lowest_poi
 from softgrip_env.envs.scripted import RampThenLift, run_episode
 from softgrip_env.geometry.gripper import STEEL_DENSITY_KG_M3, GripperGeometry
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models.chain import hinge_joint_ids
 
 GRASP = "SoftGrip/Grasp-v0"
 
@@ -156,8 +157,9 @@ def test_finger_randomisation_stays_within_the_stated_bounds_and_restarts_from_n
         env.reset(seed=seed)
         plain.reset(seed=seed)
         m = env.model
-        for dofs in env._hinge_dofs:
-            joints = m.dof_jntid[dofs]
+        for i in range(env.n_fingers):
+            joints = hinge_joint_ids(m, i)
+            dofs = m.jnt_dofadr[joints]
             k = m.jnt_stiffness[joints] / nominal_k[joints]
             assert np.allclose(k, k[0]) and 0.8 <= k[0] <= 1.2
             np.testing.assert_allclose(m.dof_damping[dofs] / nominal_c[dofs], np.sqrt(k[0]), rtol=1e-12)
@@ -172,7 +174,7 @@ def test_finger_randomisation_stays_within_the_stated_bounds_and_restarts_from_n
 
 
 def test_the_rod_refuses_stiffness_randomisation():
-    with pytest.raises(ValueError, match="randomize_stiffness=True needs finger_model='chain'"):
+    with pytest.raises(ValueError, match="randomize_stiffness=True is invalid for finger_model='rod'"):
         gym.make(GRASP, finger_model="rod", randomize_stiffness=True)
 
 

@@ -30,7 +30,8 @@ from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, SCENES, build_model, build_spec
 from softgrip_env.mjcf.control import set_chamber_pressures
-from softgrip_env.mjcf.fingers import DEFAULT_N_LINKS, FINGER_CONAFFINITY, FINGER_CONTYPE
+from softgrip_env.mjcf.finger_models.chain import DEFAULT_N_LINKS
+from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE
 from softgrip_env.mjcf.fingertip_pad import (
     FingertipPad,
     add_fingertip_pads,

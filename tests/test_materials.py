@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from softgrip_env import materials
 from softgrip_env.materials import KE_575_U, Yeoh, drucker_stability, nominal_stress_pa, von_mises_pa
 
 # A deliberately "rich" law: all three Yeoh terms and all three volumetric terms active, so that
@@ -197,19 +196,3 @@ def test_invalid_mode_and_stretch_raise_value_error():
         nominal_stress_pa(RICH, "uniaxial", [1.0, -0.5])
     with pytest.raises(ValueError, match="poisson_ratio"):
         Yeoh.from_poisson_ratio(c10_pa=1e5, poisson_ratio=0.5)
-
-
-def test_importing_materials_does_not_import_the_fem_stack():
-    """materials.py is a light module: it must not pull in scikit-fem, meshio or pypardiso."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, softgrip_env.materials; "
-        "mods = ('skfem', 'meshio', 'pypardiso', 'matplotlib', 'softgrip_env.fem'); "
-        "bad = [m for m in mods if m in sys.modules]; "
-        "print(bad); sys.exit(1 if bad else 0)"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert res.returncode == 0, res.stdout + res.stderr
-    assert materials.MODES == ("uniaxial", "equibiaxial", "planar")

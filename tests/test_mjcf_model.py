@@ -20,7 +20,8 @@ from softgrip_env.mjcf.control import (
     set_mount_lift,
     warning_counts,
 )
-from softgrip_env.mjcf.fingers import DEFAULT_N_ROD_EDGES, SILICONE_DENSITY_KG_M3, max_n_links
+from softgrip_env.mjcf.finger_models.rod import DEFAULT_N_ROD_EDGES
+from softgrip_env.mjcf.fingers import SILICONE_DENSITY_KG_M3, max_n_links
 from softgrip_env.mjcf.queries import GripperQueries
 
 FINGER_MODELS = ("chain", "rod")

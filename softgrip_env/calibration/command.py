@@ -20,12 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from softgrip_env import __version__, units
+from softgrip_env import paths, units
+from softgrip_env._version import __version__
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
 from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json
-from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
+from softgrip_env.mjcf.finger_models import registry
 
 
 def residual_table(sweeps: list[Sweep], result: FitResult) -> list[dict[str, Any]]:
@@ -144,7 +146,7 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep", type=Path, action="append", required=True, help="sweep CSV (repeatable)")
-    parser.add_argument("--finger-model", choices=("chain", "rod"), default="chain")
+    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument(
         "--out",
         type=Path,
@@ -158,8 +160,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    from softgrip_env import paths
-    from softgrip_env.mjcf.actuation import load_actuation_file
 
     out = args.out if args.out is not None else paths.fitted_dir() / f"{args.finger_model}_fit.json"
     if out.exists():

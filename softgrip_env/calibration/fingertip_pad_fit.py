@@ -58,9 +58,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from mujoco import minimize
 from scipy.optimize import brentq
 
-from softgrip_env import __version__, paths, units
+from softgrip_env import paths, units
+from softgrip_env._version import __version__
 from softgrip_env.analytical.fluid_finger import (
     DEFAULT_YOUNG_MODULUS_PA,
     FluidFinger,
@@ -71,7 +73,7 @@ from softgrip_env.analytical.fluid_finger import (
     state_at_deflection,
 )
 from softgrip_env.io_utils import atomic_write_json
-from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S
+from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE
 from softgrip_env.mjcf.fingertip_pad import (
     DEFAULT_LENGTH_M,
@@ -134,7 +136,7 @@ class PadFitConfig:
     young_modulus_pa: float = DEFAULT_YOUNG_MODULUS_PA
     max_load_n: float = DEFAULT_MAX_LOAD_N
     n_loads: int = DEFAULT_N_LOADS
-    timestep_s: float = DEFAULT_TIMESTEP_S["chain"]
+    timestep_s: float = registry.get(registry.DEFAULT_FINGER_MODEL).default_timestep_s
     damping_ratio: float = 1.0
     max_iter: int = 100
 
@@ -457,8 +459,6 @@ class PadFitResult:
 
 
 def _least_squares(x0: np.ndarray, residual, max_iter: int, eps: float | None = None):
-    from mujoco import minimize
-
     kwargs = {} if eps is None else {"eps": eps}
     x, trace = minimize.least_squares(
         x0, residual, bounds=(_LOWER, _UPPER), max_iter=max_iter, verbose=minimize.Verbosity.SILENT, **kwargs

@@ -42,16 +42,19 @@ import copy
 import time
 import warnings
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+from mujoco import batch, minimize
 
 from softgrip_env.calibration.data import Sweep
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
 from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
 
 FIT_FIELDS = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3", "neutral_axis_depth_m")
 """ActuationParams fields fitted by default."""
@@ -95,7 +98,7 @@ class FitConfig:
     """Settings of :func:`fit_actuation`.
 
     Attributes:
-        finger_model: ``"chain"`` or ``"rod"``.
+        finger_model: a registered finger model (:mod:`softgrip_env.mjcf.finger_models.registry`).
         fit_fields: the ``ActuationParams`` fields to fit.
         hold_s: time each pressure of the staircase is held before reading the state (s).
         force_weight: weight of contact-force residuals relative to tip residuals (dimensionless).
@@ -114,7 +117,7 @@ class FitConfig:
         gripper: layout for the simulations (the spacing is taken from each sweep); None: default.
     """
 
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     fit_fields: tuple[str, ...] = FIT_FIELDS
     hold_s: float = 0.15
     force_weight: float = 1.0
@@ -172,6 +175,7 @@ class SweepSimulator:
         gravity: bool = False,
     ):
         self.finger_model = finger_model
+        self.finger = registry.get(finger_model)
         self.gravity = gravity
         self.cases = cases
         self.hold_s = hold_s
@@ -185,13 +189,14 @@ class SweepSimulator:
         d = p.to_dict()
         for f in _GAIN_FIELDS:
             d.pop(f)
-        if self.finger_model == "chain":
-            # the chain's stiffness only sets hinge stiffness and damping: written into the copies
+        if self.finger.stiffness_in_compiled_model:
+            # the stiffness is written into the copies (e.g. the chain's hinge stiffness and damping)
             d.pop("bending_stiffness_n_m2")
         return tuple(sorted((k, round(v, 15) if isinstance(v, float) else v) for k, v in d.items()))
 
     def _models(self, p: ActuationParams) -> list[mujoco.MjModel]:
         key = self._structural_key(p)
+        nf = self.gripper.n_fingers
         if key not in self._cache:
             models = []
             for case in self.cases:
@@ -207,21 +212,17 @@ class SweepSimulator:
         out = []
         for m in self._cache[key]:
             mc = copy.copy(m)
-            for i in range(self.gripper.n_fingers):
-                a = mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
-                mc.actuator_gainprm[a, 0] = p.moment_per_pressure_m3
-                mc.actuator_gainprm[a, 1] = p.moment_gain_per_rad_m3
-                # Equilibria do not depend on the pressure lag; a short one lets each level settle
-                # in a fraction of the hold time.
-                mc.actuator_dynprm[a, 0] = CALIBRATION_PRESSURE_TIME_CONSTANT_S
-            if self.finger_model == "chain":
-                # hinge stiffness is EI / link length and the damping follows sqrt(stiffness)
-                # (fingers._first_mode_damping), so both scale from the built model
-                built = self._built_stiffness[key]
-                ratio = p.bending_stiffness_n_m2 / built
-                hinges = mc.jnt_stiffness > 0
-                mc.jnt_stiffness[hinges] *= ratio
-                mc.dof_damping[mc.jnt_dofadr[hinges]] *= np.sqrt(ratio)
+            ids = np.array(
+                [mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(nf)]
+            )
+            self.finger.set_moment_gains(mc, ids, p.moment_per_pressure_m3, p.moment_gain_per_rad_m3)
+            # Equilibria do not depend on the pressure lag; a short one lets each level settle
+            # in a fraction of the hold time.
+            self.finger.set_pressure_time_constant(mc, ids, CALIBRATION_PRESSURE_TIME_CONSTANT_S)
+            if self.finger.stiffness_in_compiled_model:
+                ratio = p.bending_stiffness_n_m2 / self._built_stiffness[key]
+                for i in range(nf):
+                    self.finger.scale_bending_stiffness(mc, i, ratio)
             if not self.gravity:
                 mc.opt.gravity[:] = 0.0
             ball = mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_GEOM, names.BALL_GEOM)
@@ -248,8 +249,6 @@ class SweepSimulator:
     def _run_case(
         self, models: list[mujoco.MjModel], pressures_pa: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from mujoco import batch
-
         base = models[0]
         b = batch.Batch(base, nsim=len(models), nthread=self.nthread or 0)
         b.set_models(models)
@@ -457,8 +456,6 @@ def _least_squares(
         were clipped into it (see :attr:`FitResult.start_clipped`; each also raises a
         ``RuntimeWarning``).
     """
-    from mujoco import minimize
-
     length_m = sim.gripper.finger.length_m
 
     def residual(X: np.ndarray) -> np.ndarray:
@@ -506,8 +503,6 @@ def sweeps_from_simulation(
     params: ActuationParams, cases: list[SweepCase], *, hold_s: float = 0.15, gripper: GripperGeometry | None = None
 ) -> list[Sweep]:
     """Sweeps made by the fast model itself (for synthetic-recovery checks and comparisons)."""
-    from pathlib import Path
-
     sim = SweepSimulator(params.finger_model, cases, hold_s=hold_s, gripper=gripper).run([params])[0]
     out = []
     for case, s in zip(cases, sim, strict=True):

@@ -16,10 +16,15 @@ This module imports no FEM code; the envs use it.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from softgrip_env import paths
+from softgrip_env.calibration.params import DEFAULT_FITTED_FILES
 
 QUANTITIES = ("finger_vm_avg_pa", "finger_vm_max_pa", "ball_stress_avg_pa", "ball_stress_max_pa")
 """Surrogate outputs (Pa)."""
@@ -113,10 +118,6 @@ def fit_stress_surrogates(
 
 def default_surrogates(finger_model: str) -> StressSurrogates | None:
     """The stress surrogates stored in ``finger_model``'s default fitted file, or None without one."""
-    import json
-
-    from softgrip_env import paths
-    from softgrip_env.calibration.params import DEFAULT_FITTED_FILES
 
     name = DEFAULT_FITTED_FILES.get(finger_model)
     if name is None:
@@ -130,8 +131,6 @@ def surrogates_for(actuation_file, finger_model: str) -> StressSurrogates | None
     it has a ``"surrogates"`` object, else the finger model's default ones (they map pressure and
     contact force to FEM stresses, so they do not depend on the fast model's parameters); None when
     there are none."""
-    import json
-    from pathlib import Path
 
     if actuation_file is not None:
         data = json.loads(Path(actuation_file).read_text())

@@ -5,14 +5,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from tqdm import tqdm
+
+from softgrip_env import units
+from softgrip_env.geometry.gripper import GripperGeometry
+from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.control import set_chamber_pressures, step_checked
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.render import FrameRenderer, write_video
 
 
 def render_closing(
     out: Path,
     *,
     scene: str = "static_ball",
-    finger_model: str = "chain",
+    finger_model: str = registry.DEFAULT_FINGER_MODEL,
     spacing_m: float = 0.030,
     pressure_pa: float = 60e3,
     duration_s: float = 2.0,
@@ -22,14 +32,6 @@ def render_closing(
     height: int = 480,
 ) -> Path:
     """Ramp every chamber from 0 to ``pressure_pa`` over the first half of the clip and record it."""
-    import mujoco
-    from tqdm import tqdm
-
-    from softgrip_env.geometry.gripper import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model
-    from softgrip_env.mjcf.control import set_chamber_pressures, step_checked
-    from softgrip_env.mjcf.queries import GripperQueries
-    from softgrip_env.render import FrameRenderer, write_video
 
     model = build_model(GripperGeometry(radial_spacing_m=spacing_m), finger_model=finger_model, scene=scene)
     data = mujoco.MjData(model)
@@ -49,7 +51,7 @@ def render_closing(
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scene", choices=("free", "static_ball", "lifting_ball"), default="static_ball")
-    parser.add_argument("--finger-model", choices=("chain", "rod"), default="chain")
+    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm)")
     parser.add_argument("--pressure-kpa", type=float, default=60.0, help="final chamber pressure (kPa)")
     parser.add_argument("--duration-s", type=float, default=2.0, help="clip length (s)")
@@ -57,8 +59,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    from softgrip_env import units
-
     path = render_closing(
         args.out,
         scene=args.scene,

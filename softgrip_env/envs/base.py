@@ -43,10 +43,12 @@ from gymnasium import spaces
 
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import FINGER_MODELS, ActuationParams
-from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_spec, resolve_actuation
+from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.builder import build_spec, resolve_actuation
 from softgrip_env.mjcf.control import warning_counts
+from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.render import FrameRenderer
 
 RENDER_MODES = ("rgb_array", "depth_array")
 """``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
@@ -96,13 +98,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     ``_terminated``. The user manual of each task is its class docstring.
 
     Args:
-        finger_model: ``"chain"`` (hinged links, default) or ``"rod"`` (1D flex elastic rod).
+        finger_model: a registered finger model (``softgrip_env.mjcf.finger_models.registry.names()``,
+            the default first: the hinged-link chain; the 1D flex rod).
         radial_spacing_m: gripper axis to each finger's inner face, the paper's RS (m).
         ctrl_dt_s: control period (s); must be an integer multiple of ``sim_dt_s``.
         sim_dt_s: physics timestep (s); None picks the largest step no longer than the finger
-            model's default (``builder.DEFAULT_TIMESTEP_S``) that divides ``ctrl_dt_s``.
+            model's default (its ``default_timestep_s``) that divides ``ctrl_dt_s``.
         actuation_file: fitted actuation JSON (path), or None for the finger model's default
-            (``softgrip_env.calibration.params.default_actuation``).
+            (``softgrip_env.mjcf.actuation.default_actuation``).
         reward_weights: term name -> weight (dimensionless, >= 0); merged over the task's
             ``DEFAULT_REWARD_WEIGHTS``, so a partial mapping changes only the named terms.
         shared_pressure: one pressure action for all fingers instead of one per finger.
@@ -124,7 +127,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(
         self,
         *,
-        finger_model: str = "chain",
+        finger_model: str = registry.DEFAULT_FINGER_MODEL,
         radial_spacing_m: float = 0.030,
         ctrl_dt_s: float = DEFAULT_CTRL_DT_S,
         sim_dt_s: float | None = None,
@@ -142,8 +145,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"{type(self).__name__} got unknown keyword argument(s) {sorted(unknown)}; valid ones are "
                 f"{sorted(self.valid_kwargs())}"
             )
-        if finger_model not in FINGER_MODELS:
-            raise ValueError(f"finger_model={finger_model!r} is invalid: valid values are {FINGER_MODELS}")
+        registry.check_name(finger_model)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode={render_mode!r} is invalid: valid values are None and {RENDER_MODES}")
         if not isinstance(shared_pressure, bool):
@@ -419,8 +421,6 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
             return None
         if self._renderer is None:
-            from softgrip_env.render import FrameRenderer
-
             self._renderer = FrameRenderer(self.model, self.width, self.height, fast=True)
         if self.render_mode == "rgb_array":
             return self._renderer.rgb(self.data, self.camera)
@@ -551,7 +551,7 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
     if not 0.0 < ctrl_dt_s <= 1.0:
         raise ValueError(f"ctrl_dt_s={ctrl_dt_s!r} is invalid: valid range is (0, 1] s")
     if sim_dt_s is None:
-        n = math.ceil(ctrl_dt_s / DEFAULT_TIMESTEP_S[finger_model] - 1e-9)
+        n = math.ceil(ctrl_dt_s / registry.get(finger_model).default_timestep_s - 1e-9)
         return float(ctrl_dt_s), float(ctrl_dt_s) / n, n
     if not sim_dt_s > 0.0:
         raise ValueError(f"sim_dt_s={sim_dt_s!r} is invalid: it must be > 0 s")

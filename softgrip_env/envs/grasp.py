@@ -14,6 +14,7 @@ from softgrip_env.envs.base import CONTACT_SLOTS
 from softgrip_env.envs.lifting_ball import LiftingBallEnv
 from softgrip_env.envs.objects import ObjectDistribution, ObjectSpec, apply_object
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models import registry
 
 DEFAULT_RADIAL_SPACING_M = 0.035
 """Grasp's default spacing (m): the 60 mm objects keep 5 mm of clearance to the open fingers."""
@@ -93,10 +94,11 @@ class GraspEnv(LiftingBallEnv):
     several times what these soft fingers' friction carries.
 
     ## Finger randomisation (optional)
-    - `randomize_stiffness=True` (chain fingers only): each finger's bending stiffness times a
-      factor in [0.8, 1.2] (hinge stiffness, and the hinge damping by its square root, which
-      keeps the damping ratio). The rod's bending stiffness is compiled into packed per-edge
-      flex data, so the rod refuses this option.
+    - `randomize_stiffness=True` (finger models whose stiffness lives in the compiled model: the
+      chain): each finger's bending stiffness times a factor in [0.8, 1.2] (the chain's hinge
+      stiffness, and the hinge damping by its square root, which keeps the damping ratio). The
+      rod's bending stiffness is compiled into packed per-edge flex data, so the rod refuses
+      this option.
     - `randomize_actuation=True`: each finger's pressure-to-moment gain times a factor in
       [0.85, 1.15]; the pressure time constant (shared) times a factor in [0.7, 1.4].
 
@@ -207,9 +209,12 @@ class GraspEnv(LiftingBallEnv):
         ):
             if not isinstance(value, bool):
                 raise TypeError(f"{label}={value!r} must be a bool")
-        if randomize_stiffness and self.finger_model != "chain":
+        self._finger = registry.get(self.finger_model)
+        if randomize_stiffness and not self._finger.stiffness_in_compiled_model:
+            valid = tuple(n for n in registry.names() if registry.get(n).stiffness_in_compiled_model)
             raise ValueError(
-                "randomize_stiffness=True needs finger_model='chain': the rod's stiffness is compiled flex data"
+                f"randomize_stiffness=True is invalid for finger_model={self.finger_model!r}: its bending stiffness is "
+                f"compiled data (a new stiffness needs a rebuild); finger models that allow it: {valid}"
             )
         clearance = self.gripper.radial_spacing_m - self.distribution.max_horizontal_radius_m
         if clearance < MIN_CLEARANCE_M:
@@ -224,10 +229,6 @@ class GraspEnv(LiftingBallEnv):
         self._plate_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, BASE_PLATE_BODY)
         self._plate_mocap = int(m.body_mocapid[self._plate_body])
         self._finger_geoms = np.flatnonzero(self.queries.geom_finger >= 0)
-        self._hinge_dofs = [
-            np.array([m.jnt_dofadr[j] for j in range(m.njnt) if self._joint_finger(j) == i], dtype=int)
-            for i in range(self.n_fingers)
-        ]
         self._nominal = {
             "dof_damping": m.dof_damping.copy(),
             "jnt_stiffness": m.jnt_stiffness.copy(),
@@ -280,19 +281,6 @@ class GraspEnv(LiftingBallEnv):
         )
         spec.add_material(name="grasp_object", rgba=[0.85, 0.45, 0.20, 1.0], specular=0.3)
         spec.geom(names.BALL_GEOM).material = "grasp_object"
-
-    def _joint_finger(self, j: int) -> int:
-        """Finger owning hinge joint ``j`` (-1 for other joints)."""
-        m = self.model
-        if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
-            return -1
-        b = m.jnt_bodyid[j]
-        fingers = list(self.queries.finger_body_ids)
-        while b > 0:
-            if b in fingers:
-                return fingers.index(b)
-            b = m.body_parentid[b]
-        return -1
 
     # ------------------------------------------------------------------ reset
     def _reset_task(self, options: dict[str, Any]) -> None:
@@ -393,13 +381,14 @@ class GraspEnv(LiftingBallEnv):
         m.dof_damping[:] = nom["dof_damping"]
         m.actuator_gainprm[:] = nom["actuator_gainprm"]
         m.actuator_dynprm[:] = nom["actuator_dynprm"]
+        finger, ids = self._finger, self._p_ids
         if stiffness is not None:
-            for i, dofs in enumerate(self._hinge_dofs):
-                m.jnt_stiffness[m.dof_jntid[dofs]] *= stiffness[i]
-                m.dof_damping[dofs] *= math.sqrt(stiffness[i])
+            for i in range(self.n_fingers):
+                finger.scale_bending_stiffness(m, i, float(stiffness[i]))
         if gain is not None:
-            m.actuator_gainprm[self._p_ids, 0:2] *= np.asarray(gain)[:, None]
-        m.actuator_dynprm[self._p_ids, 0] *= time_constant_factor
+            g = np.asarray(gain)
+            finger.set_moment_gains(m, ids, nom["actuator_gainprm"][ids, 0] * g, nom["actuator_gainprm"][ids, 1] * g)
+        finger.set_pressure_time_constant(m, ids, nom["actuator_dynprm"][ids, 0] * time_constant_factor)
 
     def _deepest_randomised_reach_m(self) -> float:
         """Deepest reach of the freely closed fingers below the mounting face over the randomisation

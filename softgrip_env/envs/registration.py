@@ -1,4 +1,8 @@
-"""The Gymnasium task table: every registered id comes from this one table."""
+"""The Gymnasium task table: every registered id comes from this one table.
+
+Importing it registers the tasks (:func:`register_all`, idempotent); so does ``import softgrip_env``
+once gymnasium is imported (:mod:`softgrip_env._gym_hook`).
+"""
 
 from __future__ import annotations
 
@@ -26,3 +30,6 @@ def register_all() -> None:
     for (_name, entry_point, steps, kwargs), env_id in zip(_TASKS, ENV_IDS, strict=True):
         if env_id not in gymnasium.registry:
             gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs=dict(kwargs))
+
+
+register_all()

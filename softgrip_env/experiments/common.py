@@ -17,7 +17,12 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+import mujoco
 import numpy as np
+
+from softgrip_env.mjcf import names
+from softgrip_env.mjcf.builder import resolve_actuation
+from softgrip_env.mjcf.control import SimulationUnstable
 
 
 def max_pressure_pa(actuation_file: str | Path | None, finger_model: str) -> float:
@@ -26,8 +31,6 @@ def max_pressure_pa(actuation_file: str | Path | None, finger_model: str) -> flo
     Raises:
         ValueError: the file cannot be read, or it is for another finger model.
     """
-    from softgrip_env.mjcf.builder import resolve_actuation
-
     return float(resolve_actuation(actuation_file, finger_model).max_pressure_pa)
 
 
@@ -46,10 +49,6 @@ def check_pressure_pa(name: str, value: float, limit_pa: float, *, allow_zero: b
 
 def contact_sensor_adrs(model, n_fingers: int) -> np.ndarray:
     """``sensordata`` address of the contact sensor (``found, fx, fy, fz``) of fingers ``0 .. n_fingers - 1``."""
-    import mujoco
-
-    from softgrip_env.mjcf import names
-
     adrs = []
     for i in range(n_fingers):
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(i))
@@ -73,8 +72,6 @@ def contact_found(sensordata: np.ndarray, adrs: np.ndarray) -> np.ndarray:
 
 
 def _divergence_warnings():
-    import mujoco
-
     return (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
@@ -86,8 +83,6 @@ def check_batch_stable(b, qpos: np.ndarray, qvel: np.ndarray, describe: Callable
         qpos, qvel: the batch's bound ``qpos`` and ``qvel`` (``nsim x ...``).
         describe: simulation index -> the case it runs, for the message.
     """
-    from softgrip_env.mjcf.control import SimulationUnstable
-
     kinds = _divergence_warnings()
     counts = np.asarray(b.warning)[:, [int(w) for w in kinds], 1]
     nonfinite = ~(np.isfinite(np.asarray(qpos)).all(axis=1) & np.isfinite(np.asarray(qvel)).all(axis=1))
@@ -104,8 +99,6 @@ def check_batch_stable(b, qpos: np.ndarray, qvel: np.ndarray, describe: Callable
 
 def raise_batch_error(exc, describe: Callable[[int], str]) -> None:
     """Re-raise a ``mujoco.batch.SimulationError`` as ``SimulationUnstable`` naming the first failed case."""
-    from softgrip_env.mjcf.control import SimulationUnstable
-
     ids = list(getattr(exc, "ids", []))
     where = describe(int(ids[0])) if ids else "a case"
     raise SimulationUnstable(f"{where}: MuJoCo raised an error ({exc})") from exc

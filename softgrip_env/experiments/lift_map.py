@@ -21,9 +21,23 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+from mujoco import batch
+from tqdm import tqdm
 
 from softgrip_env import units
+from softgrip_env.experiments.common import (
+    check_batch_stable,
+    check_pressure_pa,
+    contact_found,
+    contact_sensor_adrs,
+    max_pressure_pa,
+    raise_batch_error,
+)
 from softgrip_env.experiments.lifting_ball import LiftConfig
+from softgrip_env.geometry import GripperGeometry
+from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -31,7 +45,7 @@ class LiftMapConfig:
     """The grid (SI) and the scripted run used at each point.
 
     Attributes:
-        finger_model: ``"chain"`` or ``"rod"``; every run uses it.
+        finger_model: a registered finger model (``registry.names()``); every run uses it.
         actuation_file: fitted actuation file; None: the finger model's default. Every run uses it.
         pressures_pa: chamber pressures of the grid (Pa), each in ``[0, max_pressure_pa]`` of the actuation.
         spacings_m: radial spacings of the grid (m).
@@ -43,7 +57,7 @@ class LiftMapConfig:
         control_period_s: how often the commands are updated and the ball height sampled (s).
     """
 
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     actuation_file: str | None = None
     pressures_pa: tuple[float, ...] = tuple(float(p) * units.KPA for p in range(5, 61, 5))
     spacings_m: tuple[float, ...] = (0.030, 0.035, 0.040)
@@ -52,8 +66,6 @@ class LiftMapConfig:
     control_period_s: float = 0.05
 
     def __post_init__(self) -> None:
-        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-
         run = self.run
         if run is None:
             run = LiftConfig(render=False, finger_model=self.finger_model, actuation_file=self.actuation_file)
@@ -102,18 +114,6 @@ class LiftMapResult:
 
 def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResult:
     """Run every (spacing, diameter, pressure) point of the map (module docstring)."""
-    from mujoco import batch
-    from tqdm import tqdm
-
-    from softgrip_env.experiments.common import (
-        check_batch_stable,
-        contact_found,
-        contact_sensor_adrs,
-        raise_batch_error,
-    )
-    from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model
-    from softgrip_env.mjcf.queries import GripperQueries
 
     t0 = time.perf_counter()
     base = GripperGeometry()

@@ -48,11 +48,27 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
+from tqdm import tqdm
 
 from softgrip_env import units
+from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
+from softgrip_env.experiments.common import (
+    check_pressure_pa,
+    contact_sensor_adrs,
+    max_pressure_pa,
+    net_contact_forces_n,
+)
+from softgrip_env.experiments.manifest import write_manifest
+from softgrip_env.geometry import GripperGeometry
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
+from softgrip_env.mjcf.builder import build_model, resolve_actuation
+from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures, set_mount_lift
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.render import FrameRenderer, write_video
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,7 +78,7 @@ class LiftConfig:
     Attributes:
         pressure_pa: chamber pressure of all fingers (Pa), in ``[0, max_pressure_pa]`` of the actuation.
         spacing_m: radial spacing RS (m).
-        finger_model: ``"chain"`` or ``"rod"``.
+        finger_model: a registered finger model (``registry.names()``).
         actuation_file: fitted actuation file; None uses the finger model's default.
         close_s, settle_s, lift_s, hold_s: phase durations (s).
         lift_m: mount travel (m).
@@ -77,7 +93,7 @@ class LiftConfig:
 
     pressure_pa: float = 20e3
     spacing_m: float = 0.030
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     actuation_file: str | None = None
     close_s: float = 1.0
     settle_s: float = 0.5
@@ -98,7 +114,6 @@ class LiftConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}={v!r} is invalid: it must be a finite number > 0")
-        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 
         check_pressure_pa("pressure_pa", self.pressure_pa, max_pressure_pa(self.actuation_file, self.finger_model))
         if self.success_hold_s > self.hold_s + self.lift_s:
@@ -152,15 +167,6 @@ class LiftResult:
 
 def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     """Run the scripted lift and measure it (renders frames when ``config.render``)."""
-    import mujoco
-    from tqdm import tqdm
-
-    from softgrip_env.calibration.surrogates import surrogates_for
-    from softgrip_env.experiments.common import contact_sensor_adrs, net_contact_forces_n
-    from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model, resolve_actuation
-    from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures, set_mount_lift
-    from softgrip_env.mjcf.queries import GripperQueries
 
     t_wall = time.perf_counter()
     gripper = GripperGeometry(radial_spacing_m=config.spacing_m)
@@ -180,8 +186,6 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     every = max(1, int(round(1.0 / (config.sample_hz * dt))))
     renderer = None
     if config.render:
-        from softgrip_env.render import FrameRenderer
-
         renderer = FrameRenderer(model, config.width, config.height)
     rows: dict[str, list] = {k: [] for k in ("t", "pcmd", "p", "f", "fnet", "h", "d", "lift", "dmax", "davg")}
     frames: list[np.ndarray] = []
@@ -429,8 +433,6 @@ def write_lift_outputs(res: LiftResult, out_dir: str | Path, with_gravity: LiftR
     ``res`` is the main run (the paper's load case in :func:`reproduce`); ``with_gravity``, when
     given, is reported beside it under ``"with_gravity"``.
     """
-    from softgrip_env.experiments.manifest import write_manifest
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summary = dict(res.summary)
@@ -446,8 +448,6 @@ def write_lift_outputs(res: LiftResult, out_dir: str | Path, with_gravity: LiftR
     except ImportError as exc:
         raise RuntimeError("the lift plots need matplotlib: pip install 'softgrip-env[plot]'") from exc
     if res.frames or (with_gravity is not None and with_gravity.frames):
-        from softgrip_env.render import write_video
-
         fps = res.config.sample_hz
         if res.frames:
             frames = np.stack(res.frames)
@@ -465,7 +465,7 @@ def write_lift_outputs(res: LiftResult, out_dir: str | Path, with_gravity: LiftR
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pressure-kpa", type=float, default=20.0, help="chamber pressure (kPa)")
     parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm)")
-    parser.add_argument("--finger-model", choices=("chain", "rod"), default="chain")
+    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
     parser.add_argument("--gravity-video", action="store_true", help="also film the run with gravity")

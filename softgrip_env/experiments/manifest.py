@@ -8,6 +8,9 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+import mujoco
+
+from softgrip_env._version import __version__
 from softgrip_env.io_utils import atomic_write_json
 
 
@@ -43,10 +46,6 @@ def _jsonable(value: Any) -> Any:
 
 def manifest(study: str, config: Any, wall_time_s: float, files: list[str], **extra: Any) -> dict[str, Any]:
     """The manifest document of one study run (config in SI, as its dataclass fields)."""
-    import mujoco
-
-    from softgrip_env import __version__
-
     doc = {
         "study": study,
         "config": _jsonable(config),

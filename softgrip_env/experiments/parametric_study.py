@@ -29,14 +29,34 @@ Backends
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mujoco import batch
+from tqdm import tqdm
 
 from softgrip_env import units
+from softgrip_env.calibration.data import read_sweep
+from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
+from softgrip_env.calibration.surrogates import surrogates_for
+from softgrip_env.experiments.common import (
+    check_batch_stable,
+    check_pressure_pa,
+    contact_found,
+    contact_sensor_adrs,
+    max_pressure_pa,
+    net_contact_forces_n,
+    raise_batch_error,
+)
+from softgrip_env.geometry import GripperGeometry
+from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
+from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
 
 PAPER_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
 """First pressure with contact stated by Jo & Ngu (2024) for RS 30, 35, 40 mm (5 kPa steps)."""
@@ -64,7 +84,7 @@ class StaticBallStudyConfig:
 
     Attributes:
         backend: ``"mujoco"`` or ``"fem"``.
-        finger_model: ``"chain"`` or ``"rod"`` (MuJoCo backend).
+        finger_model: a registered finger model (``registry.names()``) (MuJoCo backend).
         actuation_file: fitted actuation file; None: the finger model's default (MuJoCo backend only).
         pressures_pa: chamber pressures (Pa), ascending, in ``(0, max_pressure_pa]`` of the actuation
             (MuJoCo backend) or ``(0, MAX_PRESSURE_LIMIT_PA]`` (FEM backend).
@@ -78,7 +98,7 @@ class StaticBallStudyConfig:
     """
 
     backend: str = "mujoco"
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     actuation_file: str | None = None
     pressures_pa: tuple[float, ...] = tuple(float(p) * units.KPA for p in range(5, 61, 5))
     spacings_m: tuple[float, ...] = (0.030, 0.035, 0.040)
@@ -90,8 +110,6 @@ class StaticBallStudyConfig:
     def __post_init__(self) -> None:
         if self.backend not in ("mujoco", "fem"):
             raise ValueError(f"backend={self.backend!r} is invalid: valid values are ('mujoco', 'fem')")
-        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-        from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 
         if self.backend == "fem":
             for name, value, none in (
@@ -176,21 +194,6 @@ def run_static_ball_study(
 
 
 def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult:
-    from mujoco import batch
-    from tqdm import tqdm
-
-    from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
-    from softgrip_env.calibration.surrogates import surrogates_for
-    from softgrip_env.experiments.common import (
-        check_batch_stable,
-        contact_found,
-        contact_sensor_adrs,
-        net_contact_forces_n,
-        raise_batch_error,
-    )
-    from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model
-    from softgrip_env.mjcf.queries import GripperQueries
 
     t0 = time.perf_counter()
     grippers = [GripperGeometry(radial_spacing_m=s) for s in config.spacings_m]
@@ -276,8 +279,6 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
 
 
 def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | Path | None) -> StudyResult:
-    from softgrip_env.calibration.data import read_sweep
-
     t0 = time.perf_counter()
     sweeps = []
     if config.fem_sweeps_dir is not None:
@@ -288,8 +289,6 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
                 raise FileNotFoundError(f"fem_sweeps_dir={folder}: no sweep {path.name} for RS {s / units.MM:g} mm")
             sweeps.append(read_sweep(path))
     else:
-        import tempfile
-
         from softgrip_env.fem.sweep import SweepConfig, run_and_write
 
         folder = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="softgrip_fem_"))
@@ -299,7 +298,6 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
             run_and_write(fem_cfg, path, progress=progress)  # resumes from its checkpoint if interrupted
             sweeps.append(read_sweep(path))
     rows = []
-    from softgrip_env.geometry import GripperGeometry
 
     for s in sweeps:
         cr = GripperGeometry(radial_spacing_m=s.spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm

@@ -12,18 +12,22 @@ import argparse
 import csv
 import io
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
+from softgrip_env.experiments.manifest import write_manifest
+from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
+from softgrip_env.experiments.study_outputs import write_study_outputs
 from softgrip_env.io_utils import atomic_save_png, atomic_write_text
+from softgrip_env.mjcf.finger_models import registry
 
 
 def write_lift_map_outputs(result, out_dir: str | Path) -> list[Path]:
     """lift_map.csv, min_lift_pressure.csv, lift_map.png (heat map), manifest.json."""
-    from softgrip_env.experiments.manifest import write_manifest
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cols = ["spacing_mm", "ball_diameter_mm", "pressure_kpa", "applicable", "lifted", "ball_lift_mm", "contact"]
@@ -81,7 +85,10 @@ def _plot_lift_map(result, path: Path) -> Path:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("which", choices=("static-ball", "lift-map"), help="the study to run")
     parser.add_argument(
-        "--finger-model", choices=("chain", "rod"), default=None, help="MuJoCo finger model (default: chain)"
+        "--finger-model",
+        choices=registry.names(),
+        default=None,
+        help=f"MuJoCo finger model (default: {registry.DEFAULT_FINGER_MODEL})",
     )
     parser.add_argument("--backend", choices=("mujoco", "fem"), default=None, help="static-ball only (default: mujoco)")
     parser.add_argument(
@@ -140,11 +147,8 @@ def run_from_args(args: argparse.Namespace) -> int:
     if refused is not None:
         print(f"softgrip study: {refused}", file=sys.stderr)
         return 2
-    finger_model = args.finger_model or "chain"
+    finger_model = args.finger_model or registry.DEFAULT_FINGER_MODEL
     if args.which == "static-ball":
-        from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
-        from softgrip_env.experiments.study_outputs import write_study_outputs
-
         backend = args.backend or "mujoco"
         try:
             cfg = StaticBallStudyConfig(
@@ -165,9 +169,6 @@ def run_from_args(args: argparse.Namespace) -> int:
             print(p)
         print(f"contact onset (kPa): {result.onset_kpa}  ({result.wall_time_s:.2f} s)")
         return 0
-    from dataclasses import replace
-
-    from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
 
     try:
         cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)

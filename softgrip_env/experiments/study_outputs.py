@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.experiments.parametric_study import COLUMNS, PAPER_ONSET_KPA, StudyResult
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 
@@ -149,8 +150,6 @@ def report_markdown(result: StudyResult, out_dir: Path, figures: list[Path]) -> 
 
 def write_study_outputs(result: StudyResult, out_dir: str | Path) -> list[Path]:
     """Write every file of the study into ``out_dir`` atomically (a rerun replaces them)."""
-    from softgrip_env.experiments.manifest import write_manifest
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = [

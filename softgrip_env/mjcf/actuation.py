@@ -53,10 +53,12 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from softgrip_env import paths
 from softgrip_env.geometry.finger import FingerGeometry
+from softgrip_env.mjcf.finger_models import registry
 
-FINGER_MODELS = ("chain", "rod")
-"""The two reduced finger models behind one interface."""
+FINGER_MODELS = registry.names()
+"""The registered finger models (:mod:`softgrip_env.mjcf.finger_models.registry`), the default first."""
 
 DEFAULT_MAX_PRESSURE_PA = 60e3
 """Default upper bound of the chamber pressure command (Pa): the paper's range."""
@@ -92,7 +94,7 @@ class ActuationParams:
     """Pressure-to-bending actuation, stiffness and contact of the reduced finger models (SI).
 
     Attributes:
-        finger_model: which model these values are for: ``"chain"`` or ``"rod"``.
+        finger_model: which model these values are for: a name in :data:`FINGER_MODELS`.
         bending_stiffness_n_m2: flexural rigidity EI of the finger (N m^2).
         moment_per_pressure_m3: bending moment per chamber pressure at zero bend (N m/Pa = m^3).
         moment_gain_per_rad_m3: growth of that moment per radian of bend (m^3/rad).
@@ -110,7 +112,7 @@ class ActuationParams:
         source: where the numbers come from (a fitted file, or "physical estimate").
     """
 
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     bending_stiffness_n_m2: float = 0.024
     moment_per_pressure_m3: float = 4.1e-6
     moment_gain_per_rad_m3: float = 0.0
@@ -127,8 +129,7 @@ class ActuationParams:
     source: str = "physical estimate (softgrip_env.mjcf.actuation)"
 
     def __post_init__(self) -> None:
-        if self.finger_model not in FINGER_MODELS:
-            raise ValueError(f"finger_model={self.finger_model!r} is invalid: valid values are {FINGER_MODELS}")
+        registry.check_name(self.finger_model)
         _finite("bending_stiffness_n_m2", self.bending_stiffness_n_m2, 0.0, 100.0, lo_open=True)
         _finite("moment_per_pressure_m3", self.moment_per_pressure_m3, 0.0, 1e-3, lo_open=True)
         max_gain = MAX_MOMENT_GAIN_PER_RAD_M3
@@ -215,3 +216,17 @@ def load_actuation_file(path: str | Path) -> ActuationParams:
         return ActuationParams.from_dict(params)
     except ValueError as exc:
         raise ValueError(f"actuation file {path}: {exc}") from exc
+
+
+def default_actuation(finger_model: str) -> ActuationParams:
+    """The default ``ActuationParams`` of ``finger_model``: its default fitted file
+    (:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.default_fitted_file`), else the physical
+    estimate.
+
+    Raises:
+        ValueError: an unknown finger model.
+    """
+    name = registry.get(finger_model).default_fitted_file
+    if name is None:
+        return ActuationParams(finger_model=finger_model)
+    return load_actuation_file(paths.fitted_dir() / name)

@@ -19,41 +19,22 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import FINGER_MODELS, ActuationParams, load_actuation_file
-from softgrip_env.mjcf.fingers import (
-    DEFAULT_N_LINKS,
-    DEFAULT_N_ROD_EDGES,
-    add_chain_finger,
-    add_link_meshes,
-    add_rod_finger,
-    check_n_links,
-)
+from softgrip_env.mjcf.actuation import ActuationParams, default_actuation, load_actuation_file
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.fingertip_pad import FingertipPad, add_fingertip_pads
 from softgrip_env.mjcf.queries import CONFIG_TEXT, config_to_json
-
-if TYPE_CHECKING:
-    from softgrip_env.mjcf.fingertip_pad import FingertipPad
 
 SCENES = ("free", "static_ball", "lifting_ball")
 
-DEFAULT_TIMESTEP_S = {"chain": 0.010, "rod": 0.010}
-"""Physics timestep of each finger model (s). The discrete integrator treats hinge springs and
-flex elasticity implicitly; scripts/bench_sim.py checks that the free tip curve and the grasp
-do not change between these and smaller steps. Both divide the Gymnasium tasks' 20 ms control
-period. (The rod ran at 8 ms before; at 10 ms its free tip curve, grasp force and penetration agree
-with 8 ms to 1 um, 0.001 N and 0.01 mm, and step loads of 0 to 60 kPa in every scene stay stable.)"""
-
-SOLVER_TOLERANCE = {"chain": 1e-8, "rod": 1e-5}
-"""Solver tolerance (dimensionless). Under ``discrete`` the rod's M + K solve for the smooth
-acceleration also converges on it; with the FEM-calibrated rod (a thin, stiff rod: radius
-1.6 mm) it can run out of iterations at residuals near 1e-6 under violent commands (random
-pressure and mount steps) and report mjWARN_INERTIA; at 1e-5 it does not."""
+DEFAULT_TIMESTEP_S: dict[str, float] = {name: registry.get(name).default_timestep_s for name in registry.names()}
+"""Physics timestep of each finger model (s), from the models
+(:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.default_timestep_s`)."""
 
 OBJECT_CONTYPE = 1
 OBJECT_CONAFFINITY = 3  # touches plates (bit 1) and fingers (bit 2)
@@ -72,11 +53,9 @@ def resolve_actuation(actuation: ActuationParams | str | Path | None, finger_mod
     """Turn the ``actuation`` argument of :func:`build_model` into ``ActuationParams``.
 
     None gives the default fitted file for ``finger_model`` when one is shipped
-    (:func:`softgrip_env.calibration.params.default_actuation`), otherwise the physical estimate.
+    (:func:`softgrip_env.mjcf.actuation.default_actuation`), otherwise the physical estimate.
     """
     if actuation is None:
-        from softgrip_env.calibration.params import default_actuation
-
         params = default_actuation(finger_model)
     elif isinstance(actuation, ActuationParams):
         params = actuation
@@ -94,7 +73,7 @@ def resolve_actuation(actuation: ActuationParams | str | Path | None, finger_mod
 def build_spec(
     gripper: GripperGeometry | None = None,
     *,
-    finger_model: str = "chain",
+    finger_model: str = registry.DEFAULT_FINGER_MODEL,
     scene: str = "static_ball",
     actuation: ActuationParams | str | Path | None = None,
     timestep_s: float | None = None,
@@ -105,21 +84,13 @@ def build_spec(
     gripper = GripperGeometry() if gripper is None else gripper
     if not isinstance(gripper, GripperGeometry):
         raise TypeError(f"gripper={gripper!r} must be a GripperGeometry or None")
-    if finger_model not in FINGER_MODELS:
-        raise ValueError(f"finger_model={finger_model!r} is invalid: valid values are {FINGER_MODELS}")
+    model = registry.get(finger_model)
     if scene not in SCENES:
         raise ValueError(f"scene={scene!r} is invalid: valid values are {SCENES}")
-    if finger_model == "rod" and n_links is not None:
-        raise ValueError(
-            f"n_links={n_links!r} is invalid for finger_model='rod': valid value is None (n_links sets the chain's "
-            f"links; the rod has {DEFAULT_N_ROD_EDGES} edges)"
-        )
-    n_segments = (DEFAULT_N_LINKS if n_links is None else n_links) if finger_model == "chain" else DEFAULT_N_ROD_EDGES
-    if finger_model == "chain":
-        check_n_links(n_segments, gripper.finger)
+    n_segments = model.n_segments(n_links, gripper.finger)
     params = resolve_actuation(actuation, finger_model)
     params.check_moment_gain(gripper.finger.length_m)
-    dt = DEFAULT_TIMESTEP_S[finger_model] if timestep_s is None else float(timestep_s)
+    dt = model.default_timestep_s if timestep_s is None else float(timestep_s)
     if not (math.isfinite(dt) and 1e-4 <= dt <= 0.02):
         raise ValueError(f"timestep_s={timestep_s!r} is invalid: valid range is [0.0001, 0.02]")
 
@@ -135,7 +106,7 @@ def build_spec(
     # a high friction-to-normal impedance ratio stops the soft-friction creep of a held ball
     # (slip 0.17 -> 0.015 mm/s for the chain, 1.3 -> 0.07 mm/s for the rod, 60 kPa, RS 30)
     opt.impratio = 100.0
-    opt.tolerance = SOLVER_TOLERANCE[finger_model]
+    opt.tolerance = model.solver_tolerance
     opt.iterations = 50
     opt.gravity = [0.0, 0.0, -9.81]
     spec.visual.global_.offwidth = 1280
@@ -209,19 +180,13 @@ def build_spec(
         lift.ctrllimited = 1
         lift.ctrlrange = list(MOUNT_LIFT_RANGE_M)
 
-    if finger_model == "chain":
-        add_link_meshes(spec, gripper.finger, n_segments)
+    model.add_assets(spec, gripper.finger, n_segments)
     for i in range(gripper.n_fingers):
         root = gripper.finger_root_m(i) - np.array([0.0, 0.0, gripper.mount_height_m])
         fb = mount.add_body(name=names.finger_body(i), pos=root, quat=gripper.finger_quat(i))
         fb.add_site(name=names.root_site(i), size=[0.001, 0, 0], rgba=[0.2, 0.2, 0.9, 1])
-        if finger_model == "chain":
-            add_chain_finger(spec, fb, i, gripper, params, n_links=n_segments)
-        else:
-            add_rod_finger(spec, fb, i, gripper, params, n_edges=n_segments)
+        model.add_finger(spec, fb, i, gripper, params, n_segments)
     if fingertip_pad is not None:
-        from softgrip_env.mjcf.fingertip_pad import add_fingertip_pads
-
         add_fingertip_pads(spec, gripper, fingertip_pad, finger_model=finger_model)
     if scene != "free":
         for i in range(gripper.n_fingers):
@@ -248,7 +213,7 @@ def build_spec(
 def build_model(
     gripper: GripperGeometry | None = None,
     *,
-    finger_model: str = "chain",
+    finger_model: str = registry.DEFAULT_FINGER_MODEL,
     scene: str = "static_ball",
     actuation: ActuationParams | str | Path | None = None,
     timestep_s: float | None = None,
@@ -259,14 +224,15 @@ def build_model(
 
     Args:
         gripper: layout and ball; None uses the paper's default at RS 30 mm.
-        finger_model: ``"chain"`` (hinged links) or ``"rod"`` (1D flex elastic rod).
+        finger_model: a registered finger model (:func:`~softgrip_env.mjcf.finger_models.registry.names`;
+            the default first).
         scene: ``"free"``, ``"static_ball"`` or ``"lifting_ball"``.
         actuation: ``ActuationParams``, a path to a fitted JSON file, or None for the default
             fitted file of ``finger_model``.
         timestep_s: physics timestep (s); None uses the finger model's default.
-        n_links: links per chain finger (count, integers 1..``fingers.max_n_links(finger)``);
-            None: ``DEFAULT_N_LINKS``. Only for the chain: the rod has ``DEFAULT_N_ROD_EDGES``
-            edges and refuses any other value than None.
+        n_links: segments per finger where the model takes it (the chain's links: integers
+            1..``fingers.max_n_links(finger)``); None: the model's default. A model with a fixed
+            layout (the rod) refuses any other value than None.
         fingertip_pad: optional fluid-filled fingertip pad on every finger
             (:class:`softgrip_env.mjcf.fingertip_pad.FingertipPad`), None for none.
 

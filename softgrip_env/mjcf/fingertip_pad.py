@@ -70,7 +70,7 @@ import numpy as np
 
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import FINGER_MODELS
+from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE, SILICONE_DENSITY_KG_M3
 from softgrip_env.units import MM
 
@@ -344,13 +344,7 @@ def contact_inverse_weight(model: mujoco.MjModel, data: mujoco.MjData, contact_i
 
 # ---------------------------------------------------------------------- builder
 def _tip_body(spec: mujoco.MjSpec, i: int, finger_model: str) -> mujoco.MjsBody:
-    if finger_model == "chain":
-        j = 0
-        while spec.body(names.link_body(i, j + 1)) is not None:
-            j += 1
-        body = spec.body(names.link_body(i, j))
-    else:
-        body = spec.body(names.rod_cap_body(i))
+    body = registry.get(finger_model).tip_body(spec, i)
     if body is None:
         raise ValueError(f"finger {i} has no tip body in this spec: add the {finger_model} fingers before the pads")
     return body
@@ -411,7 +405,7 @@ def add_fingertip_pads(spec: mujoco.MjSpec, gripper: GripperGeometry, pad: Finge
         spec: the gripper spec, its fingers already added.
         gripper: the layout the spec was built from.
         pad: the pad and its fitted contact law.
-        finger_model: ``"chain"`` or ``"rod"``.
+        finger_model: a registered finger model (:mod:`softgrip_env.mjcf.finger_models.registry`).
 
     Raises:
         TypeError: ``pad`` is not a :class:`FingertipPad`.
@@ -420,8 +414,7 @@ def add_fingertip_pads(spec: mujoco.MjSpec, gripper: GripperGeometry, pad: Finge
     """
     if not isinstance(pad, FingertipPad):
         raise TypeError(f"fingertip_pad={pad!r} must be a FingertipPad or None")
-    if finger_model not in FINGER_MODELS:
-        raise ValueError(f"finger_model={finger_model!r} is invalid: valid values are {FINGER_MODELS}")
+    registry.check_name(finger_model)
     width = gripper.finger.width_m
     if pad.length_m > width * (1.0 + 1e-9):
         raise ValueError(f"length_m={pad.length_m!r} is invalid: valid range is (0, {width!r}] (the finger width)")

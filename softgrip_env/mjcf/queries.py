@@ -9,7 +9,7 @@ finger surface points once; each query is a few numpy operations on ``MjData``.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import asdict
 
 import mujoco
 import numpy as np
@@ -17,6 +17,9 @@ import numpy as np
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.finger_models.base import Segment
+from softgrip_env.mjcf.fingers import surface_samples
 
 CONFIG_TEXT = "softgrip"
 """Name of the custom text element that carries the build configuration."""
@@ -24,8 +27,6 @@ CONFIG_TEXT = "softgrip"
 
 def config_to_json(gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int) -> str:
     """Serialise what :class:`GripperQueries` needs to rebuild the finger layout."""
-    from dataclasses import asdict
-
     data = asdict(gripper)
     return json.dumps({"gripper": data, "finger_model": finger_model, "scene": scene, "n_segments": n_segments})
 
@@ -45,17 +46,6 @@ def read_config(model: mujoco.MjModel) -> dict:
     g["finger"] = FingerGeometry(**g["finger"])
     cfg["gripper"] = GripperGeometry(**g)
     return cfg
-
-
-@dataclass(frozen=True)
-class _Segment:
-    """Surface points that move rigidly with one link (chain) or one rod edge."""
-
-    kind: str  # "body": rigid with body_id; "edge": frame of the edge between two vertex bodies
-    body_id: int
-    body_id_b: int
-    points_local_m: np.ndarray  # in the body frame ("body") or relative to vertex a at rest ("edge")
-    offset_a_m: np.ndarray | None = None  # vertex a's position in body a's frame ("edge")
 
 
 class GripperQueries:
@@ -109,36 +99,11 @@ class GripperQueries:
         self._ref_surface: np.ndarray | None = None
 
     # ------------------------------------------------------------------ surface points
-    def _finger_segments(self, i: int) -> list[_Segment]:
-        from softgrip_env.mjcf.fingers import surface_samples
-
-        m = self.model
-        bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+    def _finger_segments(self, i: int) -> list[Segment]:
         samples = surface_samples(self.gripper.finger, self.n_segments)
-        segs = []
-        if self.finger_model == "chain":
-            for j, verts in enumerate(samples):
-                b = bid(names.link_body(i, j))
-                origin = self._rest_body_pos_in_finger(b, i)
-                segs.append(_Segment("body", b, -1, verts - origin))
-        else:
-            # rod points: 0 and 1 pinned to rodbase (s = -edge, 0), 2..n point bodies, n+1 on the cap
-            base = bid(names.rod_base_body(i))
-            n = self.n_segments
-            depth = self._axis_depth(i)
-            for k in range(n - 1):  # edge k spans s in [k, k+1] * edge, from point k+1 to k+2
-                a = base if k == 0 else bid(names.rod_vertex_body(i, k + 1))
-                b = bid(names.rod_vertex_body(i, k + 2))
-                a_rest = np.array([-depth, 0.0, -k * self.gripper.finger.length_m / n])
-                off = a_rest if k == 0 else np.zeros(3)
-                segs.append(_Segment("edge", a, b, samples[k] - a_rest, off))
-            cap = bid(names.rod_cap_body(i))
-            segs.append(_Segment("body", cap, -1, samples[-1] - self._rest_body_pos_in_finger(cap, i)))
-        return segs
-
-    def _axis_depth(self, i: int) -> float:
-        cap = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.rod_cap_body(i))
-        return -float(self._rest_body_pos_in_finger(cap, i)[0])
+        return registry.get(self.finger_model).surface_segments(
+            self.model, i, self.gripper.finger, self.n_segments, samples, self._rest_body_pos_in_finger
+        )
 
     def _rest_body_pos_in_finger(self, body_id: int, i: int) -> np.ndarray:
         """Position of a body's frame in finger ``i``'s frame at qpos0 (m)."""

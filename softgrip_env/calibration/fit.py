@@ -47,7 +47,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from mujoco import batch, minimize
+from mujoco import minimize
 
 from softgrip_env.calibration.data import Sweep
 from softgrip_env.geometry.gripper import GripperGeometry
@@ -55,6 +55,8 @@ from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
 from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import pressure_staircase
 
 FIT_FIELDS = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3", "neutral_axis_depth_m")
 """ActuationParams fields fitted by default."""
@@ -249,39 +251,28 @@ class SweepSimulator:
     def _run_case(
         self, models: list[mujoco.MjModel], pressures_pa: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        base = models[0]
-        b = batch.Batch(base, nsim=len(models), nthread=self.nthread or 0)
-        b.set_models(models)
-        tip_id = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SITE, names.tip_site(0))
-        act_ids = [
-            mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
-            for i in range(self.gripper.n_fingers)
-        ]
-        sid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(0))
-        adr = int(base.sensor_adr[sid]) if sid >= 0 else -1
-        gid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.gap_sensor(0))
-        gap_adr = int(base.sensor_adr[gid]) if gid >= 0 else -1
+        q = GripperQueries(models[0])
+        tip_id = q.tip_site_ids[0]
+        has_object = bool((q.contact_sensor_adrs >= 0).all())
         R = self.gripper.finger_rotation(0)
-        site_xpos = b.bind("site_xpos")
-        sensordata = b.bind("sensordata")
-        b.reset()
-        rest = np.array(site_xpos[:, tip_id, :])
-        nstep = max(1, int(round(self.hold_s / base.opt.timestep)))
         tips = np.zeros((len(models), len(pressures_pa), 3))
         forces = np.zeros((len(models), len(pressures_pa)))
         clearance = np.full((len(models), len(pressures_pa)), np.inf)
-        ctrl = np.zeros((len(models), base.nu))
-        for j, p in enumerate(pressures_pa):
-            ctrl[:, act_ids] = p
-            b.ctrl = ctrl
-            b.step(nstep=nstep)
-            b.forward()
-            tips[:, j] = (np.array(site_xpos[:, tip_id, :]) - rest) @ R
-            if adr >= 0:
-                forces[:, j] = np.linalg.norm(np.array(sensordata[:, adr + 1 : adr + 4]), axis=1)
-            if gap_adr >= 0:
-                sd = np.array(sensordata[:, gap_adr : gap_adr + 2])
-                clearance[:, j] = np.where(sd[:, 0] > 0, sd[:, 1], np.inf)
+        rest: list[np.ndarray] = []
+        steps = pressure_staircase(
+            models,
+            pressures_pa,
+            hold_s=self.hold_s,
+            nthread=self.nthread,
+            on_rest=lambda state: rest.append(np.array(state.site_xpos[:, tip_id, :])),
+        )
+        for level in steps:
+            j, state = level.index, level.state
+            tips[:, j] = (np.array(state.site_xpos[:, tip_id, :]) - rest[0]) @ R
+            if has_object:
+                sd = np.array(state.sensordata)
+                forces[:, j] = q.net_contact_forces_n(sd)[:, 0]
+                clearance[:, j] = q.clearance_m(sd)[:, 0]
         return tips, forces, clearance
 
 

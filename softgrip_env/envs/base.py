@@ -47,19 +47,14 @@ from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.builder import build_spec, resolve_actuation
 from softgrip_env.mjcf.control import warning_counts
 from softgrip_env.mjcf.finger_models import registry
-from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
 from softgrip_env.render import FrameRenderer
 
 RENDER_MODES = ("rgb_array", "depth_array")
 """``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
 
-UNSTABLE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADCTRL,
-)
-"""MuJoCo warnings that mean the simulation diverged (MuJoCo resets the state when it raises them)."""
+UNSTABLE_WARNINGS = DIVERGENCE_WARNINGS
+"""MuJoCo warnings that mean the simulation diverged (:data:`softgrip_env.mjcf.queries.DIVERGENCE_WARNINGS`)."""
 
 DEFAULT_CTRL_DT_S = 0.02
 """Default control period (s): 50 Hz."""

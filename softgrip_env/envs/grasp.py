@@ -466,17 +466,9 @@ class GraspEnv(LiftingBallEnv):
         s.mocap_pos[:] = d.mocap_pos
         mujoco.mj_fwdPosition(m, s)
         overlap = np.zeros(self.n_fingers)
-        geom_finger, flex_finger = self.queries.geom_finger, self.queries.flex_finger
         for k in range(s.ncon):
             c = s.contact[k]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if g1 == self._obj_geom:
-                other, flex = g2, int(c.flex[1])
-            elif g2 == self._obj_geom:
-                other, flex = g1, int(c.flex[0])
-            else:
-                continue
-            i = int(geom_finger[other]) if other >= 0 else (int(flex_finger[flex]) if flex >= 0 else -1)
+            i = self.queries.finger_of_contact(c)
             if i >= 0:
                 overlap[i] = max(overlap[i], -float(c.dist))
         return overlap

@@ -5,13 +5,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-import mujoco
 import numpy as np
 
 from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates, surrogates_for
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
-from softgrip_env.mjcf import names
 
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"grip": 1.0, "pressure": 0.5}
 """Weights of the StaticBall reward terms (dimensionless)."""
@@ -194,11 +192,7 @@ class StaticBallEnv(SoftGripEnv):
         self._stress = _StressEvaluator(self.surrogates, self.n_fingers) if use_stress else None
         # the builder's per-finger net contact force sensors: (found, fx, fy, fz) in the world frame,
         # read through one strided view of sensordata when they are evenly spaced (they are)
-        m = self.model
-        adr = [
-            int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(i))])
-            for i in range(self.n_fingers)
-        ]
+        adr = [int(a) for a in self.queries.contact_sensor_adrs]
         stride = adr[1] - adr[0] if self.n_fingers > 1 else 4
         if stride >= 4 and adr == [adr[0] + stride * i for i in range(self.n_fingers)]:
             block = self._v_sensor[adr[0] : adr[0] + stride * self.n_fingers].reshape(self.n_fingers, stride)

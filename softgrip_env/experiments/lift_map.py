@@ -25,19 +25,13 @@ from mujoco import batch
 from tqdm import tqdm
 
 from softgrip_env import units
-from softgrip_env.experiments.common import (
-    check_batch_stable,
-    check_pressure_pa,
-    contact_found,
-    contact_sensor_adrs,
-    max_pressure_pa,
-    raise_batch_error,
-)
+from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 from softgrip_env.experiments.lifting_ball import LiftConfig
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import check_batch_stable, raise_batch_error
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -145,7 +139,6 @@ def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResu
         if not run.gravity:
             model.opt.gravity[:] = 0.0
         q = GripperQueries(model)
-        adrs = contact_sensor_adrs(model, q.n_fingers)
         n = len(points)
         labels = [
             f"lift-map case at {pt.pressure_pa / units.KPA:g} kPa, RS {key[0]:g} mm, ball {key[1]:g} mm"
@@ -175,7 +168,7 @@ def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResu
                 raise_batch_error(exc, case)
             check_batch_stable(b, qpos, qvel, case)
             heights[c] = np.array(xpos[:, q.ball_body_id, 2]) - z0
-            touched |= contact_found(np.array(sensordata), adrs).any(axis=1)
+            touched |= q.contact_found(np.array(sensordata)).any(axis=1)
         times = (np.arange(n_chunks) + 1) * chunk * dt
         window = times >= times[-1] - run.success_hold_s
         # ball height above the plate = its rise (it starts resting on the plate)

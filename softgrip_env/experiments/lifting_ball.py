@@ -55,12 +55,7 @@ from tqdm import tqdm
 from softgrip_env import units
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
-from softgrip_env.experiments.common import (
-    check_pressure_pa,
-    contact_sensor_adrs,
-    max_pressure_pa,
-    net_contact_forces_n,
-)
+from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
@@ -177,7 +172,6 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         model.opt.gravity[:] = 0.0
     data = mujoco.MjData(model)
     q = GripperQueries(model)
-    sensor_adrs = contact_sensor_adrs(model, q.n_fingers)
     mujoco.mj_forward(model, data)
     q.set_reference_surface(data)
     ball0 = data.xpos[q.ball_body_id].copy()
@@ -197,7 +191,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         rows["pcmd"].append(config.pressure_at(data.time))
         rows["p"].append(q.chamber_pressures_pa(data))
         rows["f"].append(forces)
-        rows["fnet"].append(net_contact_forces_n(data.sensordata, sensor_adrs))
+        rows["fnet"].append(q.net_contact_forces_n(data.sensordata))
         rows["h"].append(q.object_height_above_plate_m(data))
         rows["d"].append(data.xpos[q.ball_body_id] - ball0)
         rows["lift"].append(q.mount_lift_m(data))

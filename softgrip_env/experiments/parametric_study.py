@@ -36,27 +36,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mujoco import batch
 from tqdm import tqdm
 
 from softgrip_env import units
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
 from softgrip_env.calibration.surrogates import surrogates_for
-from softgrip_env.experiments.common import (
-    check_batch_stable,
-    check_pressure_pa,
-    contact_found,
-    contact_sensor_adrs,
-    max_pressure_pa,
-    net_contact_forces_n,
-    raise_batch_error,
-)
+from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import BatchState, pressure_staircase
 
 PAPER_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
 """First pressure with contact stated by Jo & Ngu (2024) for RS 30, 35, 40 mm (5 kPa steps)."""
@@ -202,48 +194,40 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
         for g in grippers
     ]
     queries = [GripperQueries(m) for m in models]
+    finger = registry.get(config.finger_model)
     for m, q in zip(models, queries, strict=True):
         # equilibria do not depend on the pressure lag; a short one settles each level sooner
-        m.actuator_dynprm[q.pressure_actuator_ids, 0] = CALIBRATION_PRESSURE_TIME_CONSTANT_S
+        finger.set_pressure_time_constant(m, q.pressure_actuator_ids, CALIBRATION_PRESSURE_TIME_CONSTANT_S)
         if not config.gravity:
             m.opt.gravity[:] = 0.0
     surrogates = surrogates_for(config.actuation_file, config.finger_model)
-    b = batch.Batch(models[0], nsim=len(models))
-    b.set_models(models)
-    xpos, xmat, site_xpos, sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("site_xpos"), b.bind("sensordata")
-    qpos, qvel = b.bind("qpos"), b.bind("qvel")
-    b.reset()
-    for k, q in enumerate(queries):
-        q.set_reference_surface(_DataView(np.array(xpos[k]), np.array(xmat[k])))
     base = models[0]
     q0 = queries[0]
     tip = q0.tip_site_ids[0]
-    rest = np.array(site_xpos[:, tip, :])
     R = grippers[0].finger_rotation(0)
+    rest: list[np.ndarray] = []
+
+    def at_rest(state: BatchState) -> None:
+        rest.append(np.array(state.site_xpos[:, tip, :]))
+        for k, q in enumerate(queries):
+            q.set_reference_surface(_DataView(np.array(state.xpos[k]), np.array(state.xmat[k])))
+
+    def case(k: int, p: float) -> str:
+        return f"static-ball case at {p / units.KPA:g} kPa, RS {config.spacings_m[k] / units.MM:g} mm"
+
     # the three fingers are the same mechanism at the same pressure: finger 0 stands for them, as in the FEM
-    adr0 = contact_sensor_adrs(base, 1)
-    nstep = max(1, int(round(config.hold_s / base.opt.timestep)))
-    ctrl = np.zeros((len(models), base.nu))
     rows = []
-    for p in tqdm(config.pressures_pa, desc="static-ball study (mujoco)", unit="level", disable=not progress):
-        ctrl[:, q0.pressure_actuator_ids] = p
-        b.ctrl = ctrl
-
-        def case(k: int, p: float = p) -> str:
-            return f"static-ball case at {p / units.KPA:g} kPa, RS {config.spacings_m[k] / units.MM:g} mm"
-
-        try:
-            b.step(nstep=nstep)
-            b.forward()
-        except batch.SimulationError as exc:
-            raise_batch_error(exc, case)
-        check_batch_stable(b, qpos, qvel, case)
+    levels = pressure_staircase(models, config.pressures_pa, hold_s=config.hold_s, describe=case, on_rest=at_rest)
+    for level in tqdm(
+        levels, total=len(config.pressures_pa), desc="static-ball study (mujoco)", unit="level", disable=not progress
+    ):
+        p, state = level.pressure_pa, level.state
         for k, (g, q) in enumerate(zip(grippers, queries, strict=True)):
-            sd = np.array(sensordata[k])
-            found = bool(contact_found(sd, adr0)[0])
-            force = float(net_contact_forces_n(sd, adr0)[0])
-            disp = (np.array(site_xpos[k, tip]) - rest[k]) @ R
-            avg, mx = q.surface_deformation_m(_DataView(np.array(xpos[k]), np.array(xmat[k])))
+            sd = np.array(state.sensordata[k])
+            found = bool(q.contact_found(sd)[0])
+            force = float(q.net_contact_forces_n(sd)[0])
+            disp = (np.array(state.site_xpos[k, tip]) - rest[0][k]) @ R
+            avg, mx = q.surface_deformation_m(_DataView(np.array(state.xpos[k]), np.array(state.xmat[k])))
             row = {
                 "spacing_mm": round(g.radial_spacing_m / units.MM, 6),
                 "clearance_ratio": round(g.clearance_ratio, 6),

@@ -13,19 +13,11 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
 
 
 class SimulationUnstable(RuntimeError):
     """MuJoCo reported a divergence (NaN/Inf state or a warning counter) during stepping."""
-
-
-_FATAL_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADCTRL,
-)
 
 
 def check_pressures_pa(
@@ -78,7 +70,7 @@ def step_checked(model: mujoco.MjModel, data: mujoco.MjData, n_steps: int = 1) -
 
 def check_stable(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     """Raise :class:`SimulationUnstable` if MuJoCo flagged a divergence or the state is not finite."""
-    bad = [w.name for w in _FATAL_WARNINGS if data.warning[w].number > 0]
+    bad = [w.name for w in DIVERGENCE_WARNINGS if data.warning[w].number > 0]
     if bad or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all() and np.isfinite(data.act).all()):
         raise SimulationUnstable(
             f"simulation diverged at t={data.time:.4f} s (warnings: {bad or 'none'}; non-finite state: "

@@ -24,6 +24,32 @@ from softgrip_env.mjcf.fingers import surface_samples
 CONFIG_TEXT = "softgrip"
 """Name of the custom text element that carries the build configuration."""
 
+DIVERGENCE_WARNINGS: tuple[mujoco.mjtWarning, ...] = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+"""MuJoCo warnings that mean a simulation diverged (MuJoCo resets the state when it raises the first
+three; BADCTRL is a non-finite control). Every divergence check of the package uses this list."""
+
+NET_FORCE_SENSOR_WIDTH = 4
+"""``sensordata`` values of each builder contact sensor: contact count, then the net force (x, y, z)."""
+
+
+def pressure_actuator_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the fingers' pressure actuators, finger 0 first (cheaper than building :class:`GripperQueries`)."""
+    n = read_config(model)["gripper"].n_fingers
+    return np.array(
+        [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(n)]
+    )
+
+
+def sensor_adr(model: mujoco.MjModel, name: str) -> int:
+    """``sensordata`` address of sensor ``name`` in ``model``, or -1 if it has none."""
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    return int(model.sensor_adr[sid]) if sid >= 0 else -1
+
 
 def config_to_json(gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int) -> str:
     """Serialise what :class:`GripperQueries` needs to rebuild the finger layout."""
@@ -63,9 +89,7 @@ class GripperQueries:
         sid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)  # noqa: E731
         self.tip_site_ids = np.array([sid(names.tip_site(i)) for i in range(nf)])
         self.root_site_ids = np.array([sid(names.root_site(i)) for i in range(nf)])
-        self.pressure_actuator_ids = np.array(
-            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(nf)]
-        )
+        self.pressure_actuator_ids = pressure_actuator_ids(model)
         self.bend_tendon_ids = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, names.bend_tendon(i)) for i in range(nf)]
         )
@@ -94,8 +118,11 @@ class GripperQueries:
             if f >= 0:
                 self.flex_finger[f] = i
         self.finger_body_ids = np.array(finger_bodies)
-        self._segments = [self._finger_segments(i) for i in range(nf)]
-        self._pack_segments()
+        # the builder's sensors (scenes with an object): per finger, net contact force on the object
+        # (count, fx, fy, fz; world frame) and the closest-contact distance (count, dist)
+        self.contact_sensor_adrs = np.array([sensor_adr(model, names.contact_sensor(i)) for i in range(nf)])
+        self.gap_sensor_adrs = np.array([sensor_adr(model, names.gap_sensor(i)) for i in range(nf)])
+        self._segments: list[list[Segment]] | None = None  # made on the first surface query
         self._ref_surface: np.ndarray | None = None
 
     # ------------------------------------------------------------------ surface points
@@ -115,6 +142,9 @@ class GripperQueries:
 
     def _pack_segments(self) -> None:
         """Flatten all fingers' segments into arrays, so a query is a handful of vectorised operations."""
+        if self._segments is not None:
+            return
+        self._segments = [self._finger_segments(i) for i in range(self.n_fingers)]
         edges = [(i, sg) for i, segs in enumerate(self._segments) for sg in segs if sg.kind == "edge"]
         bodies = [(i, sg) for i, segs in enumerate(self._segments) for sg in segs if sg.kind == "body"]
         order = edges + bodies  # segment slots: all edges first, then all rigid bodies
@@ -134,6 +164,7 @@ class GripperQueries:
 
     def surface_points_finger_frame_m(self, data: mujoco.MjData) -> list[np.ndarray]:
         """Each finger's surface sample points in its own finger frame, one (n, 3) array per finger (m)."""
+        self._pack_segments()
         Rf = data.xmat[self.finger_body_ids].reshape(-1, 3, 3)
         of = data.xpos[self.finger_body_ids]
         rots, origins = [], []
@@ -208,15 +239,16 @@ class GripperQueries:
         return data.act[adr].copy()
 
     # ------------------------------------------------------------------ contact
-    def _contact_finger(self, c) -> int:
-        """Finger index touching the object in contact ``c``, or -1."""
+    def finger_of_contact(self, contact) -> int:
+        """Index of the finger touching the object in ``contact`` (an ``MjData.contact`` entry), or -1
+        when it is not a finger-object contact."""
         if self.ball_geom_id < 0:
             return -1
-        g1, g2 = c.geom
+        g1, g2 = contact.geom
         if g1 == self.ball_geom_id:
-            other_geom, other_flex = g2, c.flex[1]
+            other_geom, other_flex = g2, contact.flex[1]
         elif g2 == self.ball_geom_id:
-            other_geom, other_flex = g1, c.flex[0]
+            other_geom, other_flex = g1, contact.flex[0]
         else:
             return -1
         if other_geom >= 0:
@@ -224,6 +256,47 @@ class GripperQueries:
         if other_flex >= 0:
             return int(self.flex_finger[other_flex])
         return -1
+
+    def _require_sensors(self) -> np.ndarray:
+        if (self.contact_sensor_adrs < 0).any():
+            raise ValueError(
+                f"the model has no contact sensor {names.contact_sensor(0)!r}: build a scene with a ball "
+                f"(scene={self.scene!r})"
+            )
+        return self.contact_sensor_adrs
+
+    def net_contact_forces_n(self, sensordata: np.ndarray) -> np.ndarray:
+        """Magnitude of each finger's net contact force on the object (N), normal and friction together,
+        from the builder's contact sensors; ``sensordata`` is ``(..., nsensordata)`` (one MjData's or a
+        batch's), the result ``(..., n_fingers)``. That is the force the stress surrogates were fitted on.
+
+        Raises:
+            ValueError: the scene has no object (no contact sensors).
+        """
+        sd = np.asarray(sensordata)
+        xyz = np.stack([sd[..., a + 1 : a + 4] for a in self._require_sensors()], axis=-2)
+        return np.linalg.norm(xyz, axis=-1)
+
+    def contact_found(self, sensordata: np.ndarray) -> np.ndarray:
+        """Whether each finger touches the object (its sensor's contact count > 0), ``(..., n_fingers)``."""
+        sd = np.asarray(sensordata)
+        return np.stack([sd[..., a] > 0 for a in self._require_sensors()], axis=-1)
+
+    def clearance_m(self, sensordata: np.ndarray) -> np.ndarray:
+        """Distance of each finger's closest contact with the object (m; < 0: penetration), inf where
+        none lies within the object's detection margin, ``(..., n_fingers)``.
+
+        Raises:
+            ValueError: the scene has no object (no gap sensors).
+        """
+        if (self.gap_sensor_adrs < 0).any():
+            raise ValueError(f"the model has no gap sensor {names.gap_sensor(0)!r}: build a scene with a ball")
+        sd = np.asarray(sensordata)
+        return np.stack([np.where(sd[..., a] > 0, sd[..., a + 1], np.inf) for a in self.gap_sensor_adrs], axis=-1)
+
+    def diverged(self, data: mujoco.MjData) -> list[str]:
+        """Names of the :data:`DIVERGENCE_WARNINGS` MuJoCo has raised on ``data`` (empty: none)."""
+        return [w.name for w in DIVERGENCE_WARNINGS if data.warning[w].number > 0]
 
     def contact_forces_n(self, data: mujoco.MjData) -> tuple[np.ndarray, float]:
         """Normal contact force between each finger and the object, and the deepest penetration.
@@ -237,7 +310,7 @@ class GripperQueries:
         f6 = np.zeros(6)
         for k in range(data.ncon):
             c = data.contact[k]
-            i = self._contact_finger(c)
+            i = self.finger_of_contact(c)
             if i < 0:
                 continue
             mujoco.mj_contactForce(self.model, data, k, f6)

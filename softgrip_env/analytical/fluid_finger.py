@@ -145,7 +145,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable
 
 from scipy.optimize import brentq
 
@@ -588,7 +588,7 @@ def solve_load_sweep(
     finger: FluidFinger,
     *,
     initial_pressure_pa: float,
-    loads_n_per_m: Sequence[float],
+    loads_n_per_m: Iterable[float],
     force_balance: ForceBalance = ForceBalance.PAPER,
 ) -> tuple[LoadedState, ...]:
     """Solve the loaded state for several loads at one initial pressure.

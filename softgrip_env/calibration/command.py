@@ -53,7 +53,7 @@ def onset_table(sweeps: list[Sweep], result: FitResult) -> dict[str, dict[str, f
     """First pressure with contact (kPa) per ball sweep: sweep vs model."""
     out = {}
     for s, sim in zip(sweeps, result.simulated, strict=True):
-        if s.case != "ball":
+        if s.case != "ball" or s.spacing_m is None:
             continue
         model_on = sim.contact_force_n > 0
         onset = s.onset_pressure_pa()
@@ -85,7 +85,7 @@ def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: s
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for s, sim in zip(sweeps, result.simulated, strict=True):
-        label = "free" if s.case == "free" else f"RS {s.spacing_m / units.MM:g} mm"
+        label = "free" if s.case == "free" or s.spacing_m is None else f"RS {s.spacing_m / units.MM:g} mm"
         p = s.pressure_pa / units.KPA
         for ax, k, name in ((axes[0], 0, "dx"), (axes[1], 2, "dz")):
             line = ax.plot(p, sim.tip_disp_m[:, k] / units.MM, "-", label=f"{label} model")[0]

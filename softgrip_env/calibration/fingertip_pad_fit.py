@@ -512,6 +512,8 @@ def fit_fingertip_pad(cfg: PadFitConfig) -> PadFitResult:
         stage1_iters += len(trace)
         if cost < best_cost:
             best_x, best_cost = x, cost
+    if best_x is None:
+        raise RuntimeError("the closed-form stage of the pad fit found no start with a finite cost")
     stage1_pad = _pad_from_x(best_x, template)
 
     # stage 2: the simulated rig, deflection residuals

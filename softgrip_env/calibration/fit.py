@@ -294,13 +294,14 @@ def residual_vector(
     tip_scale, force_scale = _residual_scales(sweeps, cfg)
     parts = []
     for s, sim in zip(sweeps, simulated, strict=True):
-        has_force = s.case == "ball" and s.contact_force_n is not None
-        free_rows = s.contact_force_n <= 0 if has_force else np.ones(len(s.pressure_pa), dtype=bool)
+        fem_force = s.contact_force_n if s.case == "ball" else None
+        has_force = fem_force is not None
+        free_rows = fem_force <= 0 if fem_force is not None else np.ones(len(s.pressure_pa), dtype=bool)
         rows = free_rows if precontact_only else np.ones_like(free_rows)
         weight = cfg.free_tip_weight if s.case == "free" else 1.0
         parts.append((weight * (sim.tip_disp_m - s.tip_disp_m)[rows][:, [0, 2]] / tip_scale).ravel())
-        if has_force and not precontact_only:
-            parts.append(cfg.force_weight * (sim.contact_force_n - s.contact_force_n) / force_scale)
+        if fem_force is not None and not precontact_only:
+            parts.append(cfg.force_weight * (sim.contact_force_n - fem_force) / force_scale)
         if has_force and sim.clearance_m is not None:
             # where the sweep has no contact the model must keep clear of the ball: a hinge on
             # the clearance, smooth in the parameters, keeps the contact onset in its bracket

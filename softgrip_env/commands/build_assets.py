@@ -41,6 +41,8 @@ def write_assets(out_dir: str | Path | None = None) -> list[Path]:
                     v = np.asarray(mesh.uservert, dtype=float).reshape(-1, 3)
                     f = np.asarray(mesh.userface, dtype=int).reshape(-1, 3)
                     data = trimesh.Trimesh(vertices=v, faces=f, process=False).export(file_type="stl")
+                    if not isinstance(data, bytes):  # trimesh writes binary STL as bytes
+                        raise TypeError(f"trimesh exported mesh {name!r} as {type(data).__name__}, not bytes")
                     written.append(atomic_write_bytes(mesh_dir / f"{name}.stl", data))
                     done_meshes.add(name)
                 mesh.file = f"meshes/{name}.stl"

@@ -114,7 +114,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         ValueError: a value outside its valid range.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    """Gymnasium's metadata (an instance attribute in ``gymnasium.Env``); ``render_fps`` follows ``ctrl_dt_s``."""
     SCENE: ClassVar[str] = "static_ball"
     HAS_LIFT: ClassVar[bool] = False
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
@@ -176,7 +177,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self.model: mujoco.MjModel = spec.compile()
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.queries = GripperQueries(self.model)
-        self._renderer = None
+        self._renderer: FrameRenderer | None = None
         self._init_ids()
 
         self.max_pressure_pa = float(self.actuation.max_pressure_pa)
@@ -316,9 +317,11 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _term_method(self, term: str) -> tuple[Callable[[], float], float]:
         reward = getattr(self, f"_reward_{term}", None)
         cost = getattr(self, f"_cost_{term}", None)
-        if (reward is None) == (cost is None):
-            raise TypeError(f"{type(self).__name__} must define exactly one of _reward_{term} and _cost_{term}")
-        return (reward, 1.0) if reward is not None else (cost, -1.0)
+        if reward is not None and cost is None:
+            return reward, 1.0
+        if cost is not None and reward is None:
+            return cost, -1.0
+        raise TypeError(f"{type(self).__name__} must define exactly one of _reward_{term} and _cost_{term}")
 
     def split_observation(self, observation: np.ndarray) -> dict[str, np.ndarray]:
         """The named parts of a flat observation (views into it), as in ``observation_structure``."""

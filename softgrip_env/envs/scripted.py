@@ -7,6 +7,8 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from softgrip_env.envs.base import SoftGripEnv
+
 
 class RampThenLift:
     """Open-loop policy for ``LiftingBall-v0`` and ``Grasp-v0``: close, settle, lift, hold.
@@ -27,6 +29,8 @@ class RampThenLift:
         self, env: gym.Env, pressure_pa: float, *, ramp_s: float = 1.0, settle_s: float = 0.5, lift_m: float = 0.030
     ) -> None:
         u = env.unwrapped
+        if not isinstance(u, SoftGripEnv):
+            raise TypeError(f"env={env!r} is not a SoftGrip task: RampThenLift needs one")
         if not getattr(u, "HAS_LIFT", False):
             raise ValueError(f"{type(u).__name__} has no mount command: RampThenLift needs a lifting task")
         if not (math.isfinite(pressure_pa) and 0.0 <= pressure_pa <= u.max_pressure_pa):
@@ -43,7 +47,8 @@ class RampThenLift:
                 break
             offset += size
         self._target_index = offset
-        self._shape = u.action_space.shape
+        assert u.action_space.shape is not None  # a Box
+        self._shape: tuple[int, ...] = u.action_space.shape
 
     def __call__(self, observation: np.ndarray, step: int) -> np.ndarray:
         """The action at control step ``step`` (0 = the first step after reset), dimensionless."""

@@ -188,8 +188,9 @@ class StaticBallEnv(SoftGripEnv):
         self.deformation_info = deformation_info
         self.stress_info = stress_info
         self.surrogates: StressSurrogates | None = surrogates_for(kwargs.get("actuation_file"), self.finger_model)
-        use_stress = stress_info and self.surrogates is not None
-        self._stress = _StressEvaluator(self.surrogates, self.n_fingers) if use_stress else None
+        self._stress = (
+            _StressEvaluator(self.surrogates, self.n_fingers) if stress_info and self.surrogates is not None else None
+        )
         # the builder's per-finger net contact force sensors: (found, fx, fy, fz) in the world frame,
         # read through one strided view of sensordata when they are evenly spaced (they are)
         adr = [int(a) for a in self.queries.contact_sensor_adrs]

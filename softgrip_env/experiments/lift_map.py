@@ -80,11 +80,18 @@ class LiftMapConfig:
             check_pressure_pa(f"pressures_pa[{k}]", p, limit)
         object.__setattr__(self, "run", run)
 
+    @property
+    def lift_run(self) -> LiftConfig:
+        """``run`` as set by the constructor (never None once built)."""
+        if self.run is None:
+            raise RuntimeError("LiftMapConfig.run is None: the constructor sets it")
+        return self.run
+
     @classmethod
     def coarse(cls, **changes: Any) -> LiftMapConfig:
         """A small grid with the short run of :meth:`LiftConfig.coarse`, for tests."""
         model = {k: changes[k] for k in ("finger_model", "actuation_file") if k in changes}
-        base = dict(
+        base: dict[str, Any] = dict(
             pressures_pa=(5e3, 20e3, 40e3),
             spacings_m=(0.030, 0.040),
             ball_diameters_m=(0.040, 0.050),
@@ -114,7 +121,7 @@ def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResu
     plate_depth = base.ball_center_depth_m + base.ball_radius_m
     rows: list[dict[str, Any]] = []
     mins: dict[tuple[float, float], float | None] = {}
-    run = config.run
+    run = config.lift_run
     pairs = [(s, d) for s in config.spacings_m for d in config.ball_diameters_m]
     for s, d in tqdm(pairs, desc="lift map", unit="pair", disable=not progress):
         key = (round(s / units.MM, 6), round(d / units.MM, 6))

@@ -283,15 +283,18 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
             sweeps.append(read_sweep(path))
     rows = []
 
-    for s in sweeps:
-        cr = GripperGeometry(radial_spacing_m=s.spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm
-        cols = s.columns
-        for k, p in enumerate(s.pressure_pa):
+    for sweep in sweeps:
+        if sweep.spacing_m is None:
+            raise ValueError(f"{sweep.path}: a free sweep has no place in the static-ball study")
+        spacing_m = sweep.spacing_m
+        cr = GripperGeometry(radial_spacing_m=spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm
+        cols = sweep.columns
+        for k, p in enumerate(sweep.pressure_pa):
             if not any(abs(p - q) < 1.0 for q in config.pressures_pa):
                 continue
-            d = s.tip_disp_m[k]
+            d = sweep.tip_disp_m[k]
             row = {
-                "spacing_mm": round(s.spacing_m / units.MM, 6),
+                "spacing_mm": round(spacing_m / units.MM, 6),
                 "clearance_ratio": round(cr, 6),
                 "pressure_kpa": round(p / units.KPA, 6),
                 "in_contact": int(cols["in_contact"][k])

@@ -171,14 +171,14 @@ def run_from_args(args: argparse.Namespace) -> int:
         return 0
 
     try:
-        cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)
+        map_cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)
         if args.gravity is not None:
-            cfg = replace(cfg, run=replace(cfg.run, gravity=args.gravity))
+            map_cfg = replace(map_cfg, run=replace(map_cfg.lift_run, gravity=args.gravity))
     except ValueError as exc:
         print(f"softgrip study: {exc}", file=sys.stderr)
         return 2
     out = args.out or Path("outputs/study") / f"lift_map_{finger_model}"
-    result = run_lift_map(cfg)
-    for p in write_lift_map_outputs(result, out):
+    map_result = run_lift_map(map_cfg)
+    for p in write_lift_map_outputs(map_result, out):
         print(p)
     return 0

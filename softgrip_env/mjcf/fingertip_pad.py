@@ -373,9 +373,9 @@ def _add_mass(body: mujoco.MjsBody, pad: FingertipPad, cover_centre: np.ndarray,
     if np.all(np.isfinite(f)):
         inertia_b = np.array([[f[0], f[3], f[4]], [f[3], f[1], f[5]], [f[4], f[5], f[2]]])
     else:  # diagonal inertia in the frame iquat
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, np.array(body.iquat, dtype=float))
-        rot = rot.reshape(3, 3)
+        flat = np.zeros(9)
+        mujoco.mju_quat2Mat(flat, np.array(body.iquat, dtype=float))
+        rot = flat.reshape(3, 3)
         inertia_b = rot @ np.diag(np.array(body.inertia, dtype=float)) @ rot.T
     m = m_b + m_p
     c = (m_b * c_b + m_p * c_p) / m

@@ -123,7 +123,7 @@ class GripperQueries:
         self.contact_sensor_adrs = np.array([sensor_adr(model, names.contact_sensor(i)) for i in range(nf)])
         self.gap_sensor_adrs = np.array([sensor_adr(model, names.gap_sensor(i)) for i in range(nf)])
         self._segments: list[list[Segment]] | None = None  # made on the first surface query
-        self._ref_surface: np.ndarray | None = None
+        self._ref_surface: list[np.ndarray] | None = None
 
     # ------------------------------------------------------------------ surface points
     def _finger_segments(self, i: int) -> list[Segment]:

@@ -15,6 +15,7 @@ stopping the fit.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -94,16 +95,21 @@ def pressure_staircase(
     for j, p in enumerate(pressures_pa):
         ctrl[:, act_ids] = p
         b.ctrl = ctrl
+        case = None if describe is None else functools.partial(_case, describe, float(p))
         try:
             b.step(nstep=nstep)
             b.forward()
         except batch.SimulationError as exc:
-            if describe is None:
+            if case is None:
                 raise
-            raise_batch_error(exc, lambda k, p=float(p): describe(k, p))
-        if describe is not None:
-            check_batch_stable(b, state.qpos, state.qvel, lambda k, p=float(p): describe(k, p))
+            raise_batch_error(exc, case)
+        if case is not None:
+            check_batch_stable(b, state.qpos, state.qvel, case)
         yield StaircaseLevel(index=j, pressure_pa=float(p), state=state)
+
+
+def _case(describe: Callable[[int, float], str], pressure_pa: float, k: int) -> str:
+    return describe(k, pressure_pa)
 
 
 def check_batch_stable(b: batch.Batch, qpos: np.ndarray, qvel: np.ndarray, describe: Callable[[int], str]) -> None:

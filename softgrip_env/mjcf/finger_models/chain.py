@@ -148,7 +148,7 @@ def add_link_meshes(spec: mujoco.MjSpec, finger: FingerGeometry, n_links: int = 
 
 def hinge_joint_ids(model: mujoco.MjModel, i: int) -> np.ndarray:
     """Ids of finger ``i``'s hinge joints in a compiled chain model, root first."""
-    ids = []
+    ids: list[int] = []
     while (j := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, names.hinge(i, len(ids)))) >= 0:
         ids.append(j)
     if not ids:

@@ -13,20 +13,19 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import time
 from pathlib import Path
 
 import mujoco
 
-from softgrip_env._version import __version__
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_model
 from softgrip_env.mjcf.control import set_chamber_pressures, set_mount_lift, warning_counts
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.provenance import provenance
 
 BALL_DENSITY_KG_M3 = 100.0
 """The LiftingBall task's default 50 mm foam ball (softgrip_env.envs.lifting_ball)."""
@@ -77,9 +76,7 @@ def main() -> int:
         for fm, (m, d, _q) in models.items():
             samples[fm].append(args.steps / _time_steps(m, d, args.steps))
     result = {
-        "package_version": __version__,
-        "mujoco_version": mujoco.__version__,
-        "python": platform.python_version(),
+        **provenance(),
         "cpu_count": os.cpu_count(),
         "load_average_1_5_15": list(os.getloadavg()),
         "rounds": args.rounds,

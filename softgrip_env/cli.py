@@ -25,7 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "render": ("softgrip_env.commands.render", "render the fingers closing on the ball to an MP4"),
     "lift": (
-        "softgrip_env.experiments.lifting_ball",
+        "softgrip_env.experiments.lift_command",
         "the scripted lifting-ball reproduction (video, plots, report)",
     ),
     "study": (
@@ -43,7 +43,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "fingertip": ("softgrip_env.experiments.fingertip", "the fluid-filled fingertip model (paper Figs. 5-7)"),
     "fit-fingertip-pad": (
-        "softgrip_env.calibration.fingertip_pad_fit",
+        "softgrip_env.calibration.fingertip_pad_command",
         "fit the fingertip pad's contact law to the analytic fluid-finger model",
     ),
     "fingertip-validation": (

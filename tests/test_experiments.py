@@ -15,7 +15,8 @@ from softgrip_env import paths
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.experiments import study_command
 from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
-from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce, run_lift, write_lift_outputs
+from softgrip_env.experiments.lift_outputs import write_lift_outputs
+from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce, run_lift
 from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
 from softgrip_env.experiments.study_command import write_lift_map_outputs
 from softgrip_env.experiments.study_outputs import results_csv, write_study_outputs

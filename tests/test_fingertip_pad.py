@@ -12,19 +12,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from softgrip_env.calibration.fingertip_pad_fit import (
-    EQUILIBRIUM_RTOL,
+from softgrip_env.calibration.fingertip_pad_command import add_arguments, run_from_args
+from softgrip_env.calibration.fingertip_pad_files import (
     SHIPPED_INITIAL_PRESSURES_PA,
-    PadFitConfig,
-    PadFitError,
-    PlateRig,
-    add_arguments,
-    analytic_deflections_m,
-    fit_fingertip_pad,
     fitted_pad_name,
     fitted_pad_path,
     load_fitted_pad,
-    run_from_args,
+)
+from softgrip_env.calibration.fingertip_pad_fit import (
+    EQUILIBRIUM_RTOL,
+    PadFitConfig,
+    PadFitError,
+    PlateRig,
+    analytic_deflections_m,
+    fit_fingertip_pad,
 )
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names

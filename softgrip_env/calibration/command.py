@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from softgrip_env import paths, units
-from softgrip_env._version import __version__
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
 from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.provenance import provenance
 
 
 def residual_table(sweeps: list[Sweep], result: FitResult) -> list[dict[str, Any]]:
@@ -114,7 +114,7 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
     surrogates = stress_surrogates_from(sweeps)
     doc: dict[str, Any] = {
         "format": "softgrip_env fitted actuation v1",
-        "package_version": __version__,
+        **provenance(),
         "finger_model": cfg.finger_model,
         "params": result.params.to_dict(),
         "fit": {

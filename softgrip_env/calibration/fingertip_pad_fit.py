@@ -1,5 +1,8 @@
 """Fit the fingertip pad's MuJoCo contact law to the analytic fluid-finger load-deflection curve.
 
+The fitted files (document, names, loading, writing) are :mod:`softgrip_env.calibration.fingertip_pad_files`;
+the ``softgrip fit-fingertip-pad`` command is :mod:`softgrip_env.calibration.fingertip_pad_command`.
+
     softgrip fit-fingertip-pad --initial-pressure-kpa 10
 
 Target
@@ -46,14 +49,9 @@ iterations, objectives), the error summary and table, the package version and th
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import datetime
-import json
 import math
-import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -61,8 +59,7 @@ import numpy as np
 from mujoco import minimize
 from scipy.optimize import brentq
 
-from softgrip_env import paths, units
-from softgrip_env._version import __version__
+from softgrip_env import units
 from softgrip_env.analytical.fluid_finger import (
     DEFAULT_YOUNG_MODULUS_PA,
     FluidFinger,
@@ -72,21 +69,15 @@ from softgrip_env.analytical.fluid_finger import (
     solve_load_sweep,
     state_at_deflection,
 )
-from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE
 from softgrip_env.mjcf.fingertip_pad import (
     DEFAULT_LENGTH_M,
     DEFAULT_RADIUS_M,
     DEFAULT_WALL_THICKNESS_M,
-    FILE_FORMAT,
     FingertipPad,
     contact_inverse_weight,
-    load_fingertip_pad,
 )
-
-SHIPPED_INITIAL_PRESSURES_PA = (0.0, 5.0 * units.KPA, 10.0 * units.KPA, 20.0 * units.KPA)
-"""Initial pressures of the shipped fitted pads: the paper's 0, 0.005, 0.01 and 0.02 N/mm^2 (Pa)."""
 
 DEFAULT_MAX_LOAD_N = 20.0
 """Top of the fitted load range (N): 75-80 % of the default pad's full-contact load (module docstring)."""
@@ -562,153 +553,3 @@ def fit_fingertip_pad(cfg: PadFitConfig) -> PadFitResult:
         fit=fit,
         fit_duration_s=time.perf_counter() - t0,
     )
-
-
-def fitted_document(result: PadFitResult) -> dict[str, Any]:
-    """The fitted pad JSON document (SI values, unit-suffixed keys)."""
-    cfg = result.config
-    initial = solve_initial_state(cfg.finger(), cfg.initial_pressure_pa)
-    rel = result.error_m / result.analytic_m
-    return {
-        "format": FILE_FORMAT,
-        "package_version": __version__,
-        "fitted_at_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "fit_duration_s": result.fit_duration_s,
-        "pad": result.pad.to_dict(),
-        "analytic_model": {
-            "model": "Subramaniam & Marappan 2014, softgrip_env.analytical.fluid_finger",
-            "force_balance": ForceBalance.PAPER.value,
-            "radius_m": cfg.radius_m,
-            "wall_thickness_m": cfg.wall_thickness_m,
-            "length_m": cfg.length_m,
-            "young_modulus_pa": cfg.young_modulus_pa,
-            "initial_pressure_pa": cfg.initial_pressure_pa,
-            "initial_state": {
-                "phi_rad": initial.phi_rad,
-                "radius_m": initial.radius_m,
-                "centre_shift_m": initial.centre_shift_m,
-                "depth_m": initial.depth_m,
-                "quarter_area_m2": initial.quarter_area_m2,
-                "wall_thickness_m": initial.wall_thickness_m,
-            },
-        },
-        "load_range_n": [0.0, cfg.max_load_n],
-        "loads": "max_load_n * (k / n_loads)^2, k = 1..n_loads",
-        "n_loads": cfg.n_loads,
-        "rig": result.rig,
-        "fit": result.fit,
-        "error": result.error_summary(),
-        "table": [
-            {
-                "load_n": float(f),
-                "analytic_deflection_m": float(a),
-                "mujoco_deflection_m": float(m),
-                "error_m": float(m - a),
-                "relative_error": float(r),
-            }
-            for f, a, m, r in zip(result.loads_n, result.analytic_m, result.mujoco_m, rel, strict=True)
-        ],
-    }
-
-
-def fitted_pad_name(initial_pressure_pa: float) -> str:
-    """File name of the fitted pad at an initial pressure: ``fingertip_pad_<p>kpa.json``."""
-    return f"fingertip_pad_{initial_pressure_pa / units.KPA:g}kpa.json"
-
-
-def fitted_pad_path(initial_pressure_pa: float) -> Path:
-    """Path of the shipped fitted pad at an initial pressure (Pa), in ``calibration/fitted/``."""
-    return paths.fitted_dir() / fitted_pad_name(initial_pressure_pa)
-
-
-def load_fitted_pad(initial_pressure_pa: float = 10.0 * units.KPA) -> FingertipPad:
-    """The shipped fitted pad at an initial pressure (Pa); see :data:`SHIPPED_INITIAL_PRESSURES_PA`.
-
-    Raises:
-        ValueError: no fitted file for that pressure, or the file is invalid.
-    """
-    path = fitted_pad_path(initial_pressure_pa)
-    if not path.is_file():
-        shipped = [p / units.KPA for p in SHIPPED_INITIAL_PRESSURES_PA]
-        raise ValueError(
-            f"initial_pressure_pa={initial_pressure_pa!r} has no fitted pad ({path.name}); shipped: {shipped} kPa"
-        )
-    return load_fingertip_pad(path)
-
-
-def write_fitted_pad(result: PadFitResult, path: str | Path) -> Path:
-    """Write the fitted pad document atomically; an existing file is never replaced.
-
-    Raises:
-        FileExistsError: ``path`` exists.
-    """
-    path = Path(path)
-    if path.exists():
-        raise FileExistsError(f"{path} exists; fitted files never change, write the new fit to a new file")
-    named = dataclasses.replace(result, pad=dataclasses.replace(result.pad, source=f"fitted: {path.name}"))
-    return atomic_write_json(path, fitted_document(named))
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``softgrip fit-fingertip-pad``."""
-    parser.add_argument(
-        "--initial-pressure-kpa",
-        type=float,
-        action="append",
-        default=None,
-        help="initial fluid pressure (kPa), repeatable (default: the paper's 0, 5, 10 and 20)",
-    )
-    parser.add_argument("--max-load-n", type=float, default=DEFAULT_MAX_LOAD_N, help="top of the load range (N)")
-    parser.add_argument("--n-loads", type=int, default=DEFAULT_N_LOADS, help="loads in the fit")
-    parser.add_argument(
-        "--young-modulus-mpa",
-        type=float,
-        default=DEFAULT_YOUNG_MODULUS_PA / units.MPA,
-        help="wall Young's modulus of the analytic model (MPa)",
-    )
-    parser.add_argument(
-        "--out-dir",
-        type=Path,
-        default=None,
-        help="folder of the fitted files (default: calibration/fitted/); existing files are never overwritten",
-    )
-
-
-def run_from_args(args: argparse.Namespace) -> int:
-    """Run ``softgrip fit-fingertip-pad``: one fitted file per initial pressure."""
-    pressures_kpa = args.initial_pressure_kpa or [p / units.KPA for p in SHIPPED_INITIAL_PRESSURES_PA]
-    out_dir = args.out_dir if args.out_dir is not None else paths.fitted_dir()
-    try:
-        configs = [
-            PadFitConfig(
-                initial_pressure_pa=p * units.KPA,
-                max_load_n=args.max_load_n,
-                n_loads=args.n_loads,
-                young_modulus_pa=args.young_modulus_mpa * units.MPA,
-            )
-            for p in pressures_kpa
-        ]
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    targets = [out_dir / fitted_pad_name(c.initial_pressure_pa) for c in configs]
-    existing = [str(t) for t in targets if t.exists()]
-    if existing:
-        print(f"error: {existing} exist; fitted files never change, use another --out-dir", file=sys.stderr)
-        return 2
-    summary = []
-    for cfg, target in zip(configs, targets, strict=True):
-        result = fit_fingertip_pad(cfg)
-        write_fitted_pad(result, target)
-        err = result.error_summary()
-        summary.append(
-            {
-                "out": str(target),
-                "initial_pressure_kpa": cfg.initial_pressure_pa / units.KPA,
-                "fit_duration_s": round(result.fit_duration_s, 2),
-                "max_abs_error_um": err["max_abs_m"] / 1e-6,
-                "max_rel_error": err["max_rel"],
-            }
-        )
-    print(json.dumps(summary, indent=2))
-    return 0

@@ -3,31 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import platform
-import subprocess
 from pathlib import Path
 from typing import Any
 
-import mujoco
-
-from softgrip_env._version import __version__
 from softgrip_env.io_utils import atomic_write_json
+from softgrip_env.provenance import provenance, source_commit
 
-
-def source_commit() -> str | None:
-    """Commit of the source tree this package runs from, or None outside a git checkout."""
-    try:
-        result = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).resolve().parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return result.stdout.strip() or None
+__all__ = ["manifest", "source_commit", "write_manifest"]
 
 
 def _jsonable(value: Any) -> Any:
@@ -50,10 +32,7 @@ def manifest(study: str, config: Any, wall_time_s: float, files: list[str], **ex
         "study": study,
         "config": _jsonable(config),
         "config_units": "SI (m, kg, s, N, Pa, rad)",
-        "package_version": __version__,
-        "mujoco_version": mujoco.__version__,
-        "python_version": platform.python_version(),
-        "git_commit": source_commit(),
+        **provenance(),
         "wall_time_s": wall_time_s,
         "files": files,
     }

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import warnings
 from functools import cache
 
@@ -89,6 +90,22 @@ def test_observation_structure_adds_up_to_the_observation_box_and_is_documented(
         assert np.all(env.observation_space.high[offset : offset + size] == hi)
         offset += size
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reward_terms_are_documented_with_their_default_weights_and_signs(env_id):
+    """The class docstring's Rewards section names every term of ``DEFAULT_REWARD_WEIGHTS`` with its
+    weight, and marks exactly the ``_cost_<term>`` ones as costs."""
+    u = gym.make(env_id).unwrapped
+    doc = type(u).__doc__
+    section = doc.split("## Rewards", 1)[1].split("\n    ## ", 1)[0]
+    for term, weight in type(u).DEFAULT_REWARD_WEIGHTS.items():
+        cost = hasattr(u, f"_cost_{term}")
+        w = f"(?:{re.escape(repr(weight))}|{weight:g})"
+        pattern = rf"`{term}` \((cost, )?(weight )?{w}\)"
+        match = re.search(pattern, section) or re.search(rf"the `{term}` cost \({w}\)", section)
+        assert match, (term, weight, section)
+        assert cost == ("cost" in match.group(0)), (term, match.group(0))
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -360,6 +377,33 @@ def test_contact_forces_in_the_observation_match_the_queries_contact_loop():
         obs = env.step(np.maximum(a, 0.3) if k > 10 else a)[0]
         np.testing.assert_allclose(obs[start : start + 3], q.contact_forces_n(u.data)[0], atol=1e-9)
     assert obs[start : start + 3].min() > 0.0  # the comparison covered a grip by all three fingers
+
+
+@pytest.mark.parametrize("env_id", LIFTING_IDS)
+def test_each_observation_part_is_the_quantity_it_names(env_id):
+    """While lifting, each named part of the observation equals its quantity read independently from
+    MjData through GripperQueries (to 1e-12 in its unit: the same arithmetic), so the declared order,
+    sizes and getters agree."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    env.reset(seed=0)
+    q = GripperQueries(u.model)
+    for k, a in enumerate(_actions(env, 30, seed=5)):
+        a = np.maximum(a, 0.3) if k > 10 else a  # close, then lift
+        parts = u.split_observation(env.step(a)[0])
+    d = u.data
+    mount = d.xpos[q.mount_body_id]
+    expected = {
+        "chamber_pressure_fraction": q.chamber_pressures_pa(d) / u.max_pressure_pa,
+        "bend_angle_rad": q.bend_angles_rad(d),
+        "tip_pos_m": (q.tip_positions_m(d) - mount).ravel(),
+        "object_pos_m": d.xpos[q.ball_body_id] - mount,
+        "contact_force_n": q.contact_forces_n(d)[0],
+        "mount_height_m": [q.mount_lift_m(d)],
+    }
+    assert q.mount_lift_m(d) > 0.0 and parts["contact_force_n"].max() > 0.0  # in contact, lifting
+    for name, value in expected.items():
+        np.testing.assert_allclose(parts[name], value, atol=1e-9 if name == "contact_force_n" else 1e-12, err_msg=name)
 
 
 def test_reset_observation_places_the_ball_below_the_mounting_face_at_the_paper_depth():

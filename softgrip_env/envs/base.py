@@ -34,6 +34,7 @@ import inspect
 import math
 import os
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -66,19 +67,32 @@ with one or two links, a rod finger with a few edges."""
 _DATA_FORCE = 2  # mjtConDataType bit: the contact force in the contact frame (normal first)
 _REDUCE_MAXFORCE = 2  # mjtConReduce: the strongest contacts first
 
-OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
-    "chamber_pressure_fraction": (0.0, 1.0),
-    "bend_angle_rad": (-2.0 * math.pi, 2.0 * math.pi),
-    "tip_pos_m": (-0.25, 0.25),
-    "object_pos_m": (-0.5, 0.5),
-    "object_vel_m_s": (-5.0, 5.0),
-    "contact_force_n": (0.0, 500.0),
-    "mount_height_m": (-0.01, 0.07),
-    "mount_target_m": (0.0, 0.06),
-}
-"""Bounds of each observation part, in its unit (the Box's low and high). They lie beyond what the
-physics reaches, except where an object has fallen off the plate (its position and speed are then
-clipped to them)."""
+
+@dataclass(frozen=True)
+class ObservationTerm:
+    """One named part of the flat observation, declared once: the observation space, its order, the
+    ``observation_structure`` and the documented tables all come from these.
+
+    Attributes:
+        name: the part's name, with its unit suffix.
+        fixed_size: values that do not depend on the finger count (dimensionless count).
+        per_finger: values per finger (dimensionless count); the size is ``fixed_size + per_finger * n``.
+        bounds: (low, high) of every value, in the part's unit; the observation is clipped to them.
+        getter: ``env -> values``, read after the physics (floats, flattened in this order).
+        lift_only: the part exists only in tasks with a mount command (``HAS_LIFT``).
+    """
+
+    name: str
+    fixed_size: int
+    per_finger: int
+    bounds: tuple[float, float]
+    getter: Callable[[SoftGripEnv], Any]
+    lift_only: bool = False
+
+    def size(self, n_fingers: int) -> int:
+        """Values of this part for ``n_fingers`` fingers (dimensionless count)."""
+        return self.fixed_size + self.per_finger * n_fingers
+
 
 MAX_RENDER_SIZE_PX = (1280, 720)
 """Largest frame (width, height) in pixels: the offscreen buffer the builder allocates."""
@@ -187,13 +201,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self.action_structure["mount_lift"] = 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(sum(self.action_structure.values()),), dtype=np.float32)
         self._n_pressure_actions = n_p
-        parts = self._observation_parts()
-        self.observation_structure: dict[str, int] = {name: size for name, (size, _, _) in parts.items()}
-        self._obs_low = np.concatenate([np.full(size, lo) for size, lo, _ in parts.values()])
-        self._obs_high = np.concatenate([np.full(size, hi) for size, _, hi in parts.values()])
+        terms = self._observation_terms()
+        self._obs_getters = tuple(t.getter for t in terms)
+        self.observation_structure: dict[str, int] = {t.name: t.size(self.n_fingers) for t in terms}
+        self._obs_low = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[0]) for t in terms])
+        self._obs_high = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[1]) for t in terms])
         n_obs = self._obs_low.size
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float64)
-        self._inv_max_pressure = 1.0 / self.max_pressure_pa
+        self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
 
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
         self._terms: list[tuple[str, float, float, Callable[[], float]]] = []
@@ -202,12 +217,15 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self._terms.append((f"reward_{term}", weight, sign, fn))
 
         self._p_cmd_pa = np.zeros(self.n_fingers)
-        self._forces_n = np.zeros(self.n_fingers)
-        self._mount_target_m = 0.0
+        self._forces_n: np.ndarray = np.zeros(self.n_fingers)
+        self._mount_target_m: float = 0.0
         self._unstable = False
         self._unstable_warnings: dict[str, int] = {}
         self._last_obs = np.zeros(n_obs)
         self._last_info: dict[str, Any] = {}
+        sizes = {t.name: int(np.size(t.getter(self))) for t in terms}
+        if sizes != self.observation_structure:
+            raise RuntimeError(f"observation getters give sizes {sizes}, declared {self.observation_structure}")
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
@@ -279,22 +297,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._v_xpos, self._v_qpos, self._v_qvel = d.xpos, d.qpos, d.qvel
         self._v_sensor, self._v_warn, self._v_ctrl = d.sensordata, d.warning.number, d.ctrl
 
-    def _observation_parts(self) -> dict[str, tuple[int, float, float]]:
-        """Name -> (size, low, high) of each observation part, in order; the bounds are in the
-        part's unit and the observation is clipped to them (see ``OBSERVATION_BOUNDS``)."""
-        n = self.n_fingers
-        sizes = {
-            "chamber_pressure_fraction": n,
-            "bend_angle_rad": n,
-            "tip_pos_m": 3 * n,
-            "object_pos_m": 3,
-            "object_vel_m_s": 3,
-            "contact_force_n": n,
-            "mount_height_m": 1,
-        }
-        if self.HAS_LIFT:
-            sizes["mount_target_m"] = 1
-        return {name: (size, *OBSERVATION_BOUNDS[name]) for name, size in sizes.items()}
+    def _observation_terms(self) -> tuple[ObservationTerm, ...]:
+        """This task's observation parts, in order (:data:`OBSERVATION_TERMS`)."""
+        return tuple(t for t in OBSERVATION_TERMS if self.HAS_LIFT or not t.lift_only)
 
     def _resolve_reward_weights(self, reward_weights: Mapping[str, float] | None) -> dict[str, float]:
         weights = dict(self.DEFAULT_REWARD_WEIGHTS)
@@ -473,24 +478,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _raw_obs(self) -> np.ndarray:
         """The observation before clipping (a new array), so that a non-finite value can still be seen."""
-        mount = self._v_xpos[self._mount_body]
-        if self._obj_dof >= 0:  # free joint: its first three velocities are the world-frame linear velocity
-            vel = self._v_qvel[self._obj_dof : self._obj_dof + 3]
-            if self.HAS_LIFT:
-                vel = vel - (0.0, 0.0, self._v_qvel[self._slide_dof])
-        else:
-            vel = (0.0, 0.0, 0.0)
-        return np.concatenate(
-            (
-                self._v_act[self._p_act_adr] * self._inv_max_pressure,
-                self._v_ten[self._bend_ids],
-                (self._v_site[self._tip_ids] - mount).ravel(),
-                self._v_xpos[self._obj_body] - mount,
-                vel,
-                self._forces_n,
-                (self._mount_height_m(), self._mount_target_m) if self.HAS_LIFT else (0.0,),
-            )
-        )
+        return np.concatenate([get(self) for get in self._obs_getters])  # each getter gives a flat sequence
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()
@@ -530,6 +518,35 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         info["sim_unstable"] = True
         info["mujoco_warnings"] = dict(self._unstable_warnings)
         return self._last_obs.copy(), 0.0, False, True, info
+
+
+def _object_velocity_m_s(env: SoftGripEnv) -> Any:
+    if env._obj_dof < 0:
+        return (0.0, 0.0, 0.0)
+    vel = env._v_qvel[env._obj_dof : env._obj_dof + 3]  # a free joint's first three: world linear velocity
+    return vel - (0.0, 0.0, env._v_qvel[env._slide_dof]) if env.HAS_LIFT else vel
+
+
+OBSERVATION_TERMS: tuple[ObservationTerm, ...] = (
+    ObservationTerm(
+        "chamber_pressure_fraction", 0, 1, (0.0, 1.0), lambda e: e._v_act[e._p_act_adr] * e._inv_max_pressure
+    ),
+    ObservationTerm("bend_angle_rad", 0, 1, (-2.0 * math.pi, 2.0 * math.pi), lambda e: e._v_ten[e._bend_ids]),
+    ObservationTerm(
+        "tip_pos_m", 0, 3, (-0.25, 0.25), lambda e: (e._v_site[e._tip_ids] - e._v_xpos[e._mount_body]).ravel()
+    ),
+    ObservationTerm("object_pos_m", 3, 0, (-0.5, 0.5), lambda e: e._v_xpos[e._obj_body] - e._v_xpos[e._mount_body]),
+    ObservationTerm("object_vel_m_s", 3, 0, (-5.0, 5.0), _object_velocity_m_s),
+    ObservationTerm("contact_force_n", 0, 1, (0.0, 500.0), lambda e: e._forces_n),
+    ObservationTerm("mount_height_m", 1, 0, (-0.01, 0.07), lambda e: (e._mount_height_m(),)),
+    ObservationTerm("mount_target_m", 1, 0, (0.0, 0.06), lambda e: (e._mount_target_m,), lift_only=True),
+)
+"""The observation parts of every task, in order. Positions and velocities are relative to the gripper
+frame (the mount's origin, world axes). The bounds lie beyond what the physics reaches, except where an
+object has fallen off the plate (its position and speed are then clipped to them)."""
+
+OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {t.name: t.bounds for t in OBSERVATION_TERMS}
+"""Bounds of each observation part, in its unit (the Box's low and high), from :data:`OBSERVATION_TERMS`."""
 
 
 def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tuple[float, float, int]:

@@ -282,20 +282,29 @@ def test_scripted_policy_lifts_heavy_slippery_objects_in_the_graspable_range(obj
     assert result["reset_info"]["graspable"] and result["success"]
 
 
+def _graspable_episodes(env: gym.Env, policy: RampThenLift, *, wanted: int, max_seeds: int) -> list[dict]:
+    """Episodes of seeds 0, 1, ... whose object is graspable, until ``wanted`` of them, from at most
+    ``max_seeds`` seeds. The cap has a margin over the measured share: 119 of the first 120 objects
+    are graspable with nominal fingers, 116 of 120 with randomised ones."""
+    results = []
+    for seed in range(max_seeds):
+        result = run_episode(env, policy, seed=seed, stop_on_success=True)
+        if result["reset_info"]["graspable"]:
+            results.append(result)
+            if len(results) == wanted:
+                return results
+    raise AssertionError(f"only {len(results)} of {max_seeds} seeded objects were graspable; {wanted} wanted")
+
+
 def test_scripted_policy_succeeds_on_at_least_80_percent_of_50_seeded_graspable_episodes():
-    """Seeds 0, 1, ... until 50 objects fall in the graspable range; the scripted policy (60 kPa ramp
+    """Seeds 0, 1, ... (at most 60) until 50 objects fall in the graspable range; the scripted policy (60 kPa ramp
     over 1 s, lift 30 mm at 0.04 m/s) lifts at least 40 of them, with no divergence. The range is
     measured (reach and friction capacity at p_max), not tuned to the policy."""
     env = gym.make(GRASP)
     policy = RampThenLift(env, 60e3)
-    results, seed = [], 0
-    while len(results) < 50:
-        result = run_episode(env, policy, seed=seed, stop_on_success=True)
-        seed += 1
-        if result["reset_info"]["graspable"]:
-            results.append(result)
+    results = _graspable_episodes(env, policy, wanted=50, max_seeds=60)
     successes = sum(r["success"] for r in results)
-    assert successes >= 40, f"{successes}/50 graspable objects lifted ({seed} seeds drawn)"
+    assert successes >= 40, f"{successes}/50 graspable objects lifted"
     assert not any(r["sim_unstable"] for r in results)
 
 
@@ -304,11 +313,6 @@ def test_scripted_policy_succeeds_on_at_least_80_percent_of_graspable_episodes_w
     measured on each reset's fingers), on 30 graspable episodes: at least 24 lifted."""
     env = gym.make(GRASP, randomize_stiffness=True, randomize_actuation=True)
     policy = RampThenLift(env, 60e3)
-    results, seed = [], 0
-    while len(results) < 30:
-        result = run_episode(env, policy, seed=seed, stop_on_success=True)
-        seed += 1
-        if result["reset_info"]["graspable"]:
-            results.append(result)
+    results = _graspable_episodes(env, policy, wanted=30, max_seeds=36)
     assert sum(r["success"] for r in results) >= 24
     assert not any(r["sim_unstable"] for r in results)

@@ -1,0 +1,91 @@
+"""The ``softgrip`` commands end to end, as a user runs them, on the shipped data.
+
+Each test runs one command through :func:`softgrip_env.cli.main` into a temporary folder and checks
+the physical result it reports against the numbers the README and the FEM sweeps state.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+
+from softgrip_env import paths
+from softgrip_env.calibration.data import read_sweep
+from softgrip_env.calibration.fit import SweepCase, SweepSimulator
+from softgrip_env.cli import main
+from softgrip_env.mjcf.actuation import load_actuation_file
+
+SWEEPS = ("free.csv", "ball_rs30.csv", "ball_rs35.csv", "ball_rs40.csv")
+FEM_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
+"""First pressure with contact in the shipped FEM ball sweeps (kPa), at RS 30 / 35 / 40 mm."""
+
+
+def test_softgrip_lift_lifts_in_the_papers_load_case_and_not_with_gravity(tmp_path, capsys):
+    """20 kPa, RS 30 mm: without gravity (the paper's static case) the ball rides the 30 mm lift (within
+    1 mm: the grip's slip); with gravity the grip's friction capacity is below the steel ball's weight
+    and the ball stays down."""
+    assert main(["lift", "--no-video", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "lift.json").read_text())
+    assert summary["lifted"] and summary["ball_lift_mm"] == pytest.approx(30.0, abs=1.0)
+    gravity = summary["with_gravity"]
+    assert not gravity["lifted"] and gravity["grip_friction_capacity_n"] < gravity["ball_weight_n"]
+    for name in ("lift_timeseries.csv", "lift_plots.png", "report.md", "manifest.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+
+
+def test_softgrip_study_static_ball_with_the_fem_backend_reads_the_shipped_sweeps(tmp_path, capsys):
+    """The FEM backend on the shipped sweeps reports the FEM's own contact onsets and 36 cases."""
+    argv = ["study", "static-ball", "--backend", "fem", "--fem-sweeps", str(paths.sweeps_dir()), "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert json.loads((tmp_path / "contact_onset.json").read_text()) == FEM_ONSET_KPA
+    with (tmp_path / "results.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 36
+
+
+def test_softgrip_calibrate_fits_the_chain_to_the_shipped_sweeps(tmp_path, capsys):
+    """A fit from the physical estimate to the four shipped sweeps writes a fitted file whose fingers,
+    simulated again here, follow the FEM's free tip within the fit's tolerance (2 % of the FEM's
+    largest tip displacement) and touch the ball at the FEM's onset pressures."""
+    out = tmp_path / "chain.json"
+    argv = ["calibrate", "--finger-model", "chain", "--out", str(out)]
+    for name in SWEEPS:
+        argv += ["--sweep", str(paths.sweeps_dir() / name)]
+    assert main(argv) == 0
+    params = load_actuation_file(out)
+    sweeps = [read_sweep(paths.sweeps_dir() / name) for name in SWEEPS]
+    cases = [SweepCase(spacing_m=s.spacing_m, pressure_pa=s.pressure_pa) for s in sweeps]
+    simulated = SweepSimulator("chain", cases).run([params])[0]
+    free, free_sim = sweeps[0], simulated[0]
+    tip_ref_m = float(np.linalg.norm(free.tip_disp_m[:, [0, 2]], axis=1).max())
+    error_m = np.linalg.norm((free_sim.tip_disp_m - free.tip_disp_m)[:, [0, 2]], axis=1)
+    assert error_m.max() <= 0.02 * tip_ref_m
+    for sweep, sim in zip(sweeps[1:], simulated[1:], strict=True):
+        onset_kpa = sweep.pressure_pa[np.argmax(sim.contact_force_n > 0)] / 1e3
+        assert onset_kpa == FEM_ONSET_KPA[f"{sweep.spacing_m * 1e3:g}"]
+    assert out.with_suffix(".png").stat().st_size > 0
+
+
+def test_softgrip_build_assets_regenerates_the_checked_in_models_and_meshes(tmp_path, capsys):
+    """build-assets writes the files under assets/softgrip/: every scene compiles to the checked-in
+    scene's model (the compiled arrays compared exactly, not the XML text, which changes between MuJoCo
+    versions), and every mesh has the checked-in vertices and faces."""
+    assert main(["build-assets", "--out", str(tmp_path)]) == 0
+    shipped = paths.assets_dir() / "softgrip"
+    scenes = sorted(p.name for p in tmp_path.glob("*.xml"))
+    meshes = sorted(p.name for p in (tmp_path / "meshes").iterdir())
+    assert scenes == sorted(p.name for p in shipped.glob("*.xml")) and len(scenes) == 6  # 3 scenes x 2 models
+    assert meshes == sorted(p.name for p in (shipped / "meshes").iterdir())
+    fields = ("body_pos", "body_mass", "geom_size", "jnt_stiffness", "dof_damping", "actuator_gainprm", "flex_vert")
+    for name in scenes:
+        new, old = (mujoco.MjModel.from_xml_path(str(d / name)) for d in (tmp_path, shipped))
+        for f in fields:
+            np.testing.assert_array_equal(getattr(new, f), getattr(old, f), err_msg=f"{name}: {f}")
+    for name in meshes:
+        new_mesh, old_mesh = (trimesh.load(d / "meshes" / name, process=False) for d in (tmp_path, shipped))
+        np.testing.assert_array_equal(new_mesh.vertices, old_mesh.vertices, err_msg=name)
+        np.testing.assert_array_equal(new_mesh.faces, old_mesh.faces, err_msg=name)

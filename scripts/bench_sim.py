@@ -22,10 +22,13 @@ import mujoco
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_model
-from softgrip_env.mjcf.control import set_chamber_pressures, set_mount_lift, warning_counts
+from softgrip_env.mjcf.control import LiftSchedule, set_chamber_pressures, set_mount_lift, warning_counts
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
 from softgrip_env.provenance import provenance
+
+GRASP_AND_LIFT = LiftSchedule(pressure_pa=60e3, close_s=1.0, settle_s=1.0, lift_m=0.03, lift_s=2.0, profile="linear")
+"""60 kPa in 1 s, the mount up 30 mm from 2 s to 4 s."""
 
 BALL_DENSITY_KG_M3 = 100.0
 """The LiftingBall task's default 50 mm foam ball (softgrip_env.envs.lifting_ball)."""
@@ -38,8 +41,8 @@ def _grasped_state(finger_model: str, timestep_s: float | None = None):
     q = GripperQueries(m)
     for k in range(int(round(4.0 / m.opt.timestep))):
         t = k * m.opt.timestep
-        set_chamber_pressures(m, d, min(t, 1.0) * 60e3, q)
-        set_mount_lift(m, d, 0.0 if t < 2.0 else min((t - 2.0) / 2.0, 1.0) * 0.03, q)
+        set_chamber_pressures(m, d, GRASP_AND_LIFT.pressure_at(t), q)
+        set_mount_lift(m, d, GRASP_AND_LIFT.lift_at(t), q)
         mujoco.mj_step(m, d)
     return m, d, q
 

@@ -15,6 +15,7 @@ from softgrip_env.geometry import FingerGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import DEFAULT_FINGER_LENGTH_M
 from softgrip_env.mjcf.control import (
+    LiftSchedule,
     check_pressures_pa,
     set_chamber_pressures,
     set_mount_lift,
@@ -191,10 +192,13 @@ def _grasp_and_lift(finger_model, ball_density_kg_m3, pressure_pa=60e3, duration
     d = mujoco.MjData(m)
     q = GripperQueries(m)
     max_pen = 0.0
+    schedule = LiftSchedule(
+        pressure_pa=pressure_pa, close_s=1.0, settle_s=1.0, lift_m=0.03, lift_s=2.0, profile="linear"
+    )
     for k in range(int(round(duration_s / m.opt.timestep))):
         t = k * m.opt.timestep
-        set_chamber_pressures(m, d, min(t, 1.0) * pressure_pa, q)
-        set_mount_lift(m, d, 0.0 if t < 2.0 else min((t - 2.0) / 2.0, 1.0) * 0.03, q)
+        set_chamber_pressures(m, d, schedule.pressure_at(t), q)
+        set_mount_lift(m, d, schedule.lift_at(t), q)
         mujoco.mj_step(m, d)
         max_pen = max(max_pen, q.contact_forces_n(d)[1])
     return d, q, max_pen

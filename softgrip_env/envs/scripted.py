@@ -8,14 +8,19 @@ import gymnasium as gym
 import numpy as np
 
 from softgrip_env.envs.base import SoftGripEnv
+from softgrip_env.envs.lifting_ball import LiftingBallEnv
+from softgrip_env.mjcf.control import LiftSchedule
 
 
 class RampThenLift:
     """Open-loop policy for ``LiftingBall-v0`` and ``Grasp-v0``: close, settle, lift, hold.
 
-    All fingers get the same pressure, ramped linearly from 0 to ``pressure_pa`` over
-    ``ramp_s``; after a further ``settle_s`` the mount rises at full speed until its target
-    (read from the observation's ``mount_target_m`` part) reaches ``lift_m``, then holds.
+    It follows a :class:`~softgrip_env.mjcf.control.LiftSchedule` (the lifting-ball reproduction's
+    timeline) with a linear lift at the task's full mount speed: all fingers get the same pressure,
+    ramped linearly from 0 to ``pressure_pa`` over ``ramp_s``; after a further ``settle_s`` the mount
+    target (read from the observation's ``mount_target_m`` part) rises at ``lift_speed_m_s`` until it
+    reaches ``lift_m``, then holds. The action at control step ``k`` commands the schedule's state at
+    the end of that step, ``t = (k + 1) ctrl_dt_s``.
 
     Args:
         env: the (possibly wrapped) lifting env; its action layout is read from ``unwrapped``.
@@ -31,14 +36,25 @@ class RampThenLift:
         u = env.unwrapped
         if not isinstance(u, SoftGripEnv):
             raise TypeError(f"env={env!r} is not a SoftGrip task: RampThenLift needs one")
-        if not getattr(u, "HAS_LIFT", False):
+        if not isinstance(u, LiftingBallEnv):
             raise ValueError(f"{type(u).__name__} has no mount command: RampThenLift needs a lifting task")
         if not (math.isfinite(pressure_pa) and 0.0 <= pressure_pa <= u.max_pressure_pa):
             raise ValueError(f"pressure_pa={pressure_pa!r} is invalid: valid range is [0, {u.max_pressure_pa}] Pa")
+        speed_m_s = float(u.lift_speed_m_s)
+        self.schedule = LiftSchedule(
+            pressure_pa=float(pressure_pa),
+            close_s=ramp_s,
+            settle_s=settle_s,
+            lift_m=lift_m,
+            lift_s=max(lift_m, 1e-12) / speed_m_s,
+            profile="linear",
+        )
         self.pressure_pa = float(pressure_pa)
-        self.ramp_steps = max(1, round(ramp_s / u.ctrl_dt_s))
-        self.lift_step = self.ramp_steps + round(settle_s / u.ctrl_dt_s)
         self.lift_m = float(lift_m)
+        self._dt_s = u.ctrl_dt_s
+        self.lift_step = round(self.schedule.lift_start_s / u.ctrl_dt_s)
+        """First control step whose action raises the mount."""
+        self._lift_step_m = speed_m_s * u.ctrl_dt_s
         self._max_pressure_pa = u.max_pressure_pa
         self._n_pressure = u.action_structure["chamber_pressure"]
         offset = 0
@@ -52,11 +68,11 @@ class RampThenLift:
 
     def __call__(self, observation: np.ndarray, step: int) -> np.ndarray:
         """The action at control step ``step`` (0 = the first step after reset), dimensionless."""
-        p = self.pressure_pa * min(1.0, (step + 1) / self.ramp_steps)
+        t_s = (step + 1) * self._dt_s
         a = np.empty(self._shape, dtype=np.float32)
-        a[: self._n_pressure] = 2.0 * p / self._max_pressure_pa - 1.0
-        lifting = step >= self.lift_step and observation[self._target_index] < self.lift_m
-        a[self._n_pressure] = 1.0 if lifting else 0.0
+        a[: self._n_pressure] = 2.0 * self.schedule.pressure_at(t_s) / self._max_pressure_pa - 1.0
+        to_go_m = self.schedule.lift_at(t_s) - float(observation[self._target_index])
+        a[self._n_pressure] = min(1.0, max(-1.0, to_go_m / self._lift_step_m))
         return a
 
 

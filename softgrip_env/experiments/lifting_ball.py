@@ -36,6 +36,7 @@ and the ``softgrip lift`` command in :mod:`softgrip_env.experiments.lift_command
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -51,7 +52,13 @@ from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
 from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.mjcf.builder import build_model, resolve_actuation
-from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures, set_mount_lift
+from softgrip_env.mjcf.control import (
+    LiftSchedule,
+    SimulationUnstable,
+    check_stable,
+    set_chamber_pressures,
+    set_mount_lift,
+)
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
 from softgrip_env.render import FrameRenderer
@@ -107,7 +114,8 @@ class LiftConfig:
 
     @property
     def duration_s(self) -> float:
-        return self.close_s + self.settle_s + self.lift_s + self.hold_s
+        """The whole run (s)."""
+        return self.schedule.duration_s
 
     @classmethod
     def coarse(cls, **changes: Any) -> LiftConfig:
@@ -117,15 +125,26 @@ class LiftConfig:
         )
         return replace(base, **changes)
 
+    @functools.cached_property
+    def schedule(self) -> LiftSchedule:
+        """The run's timeline: a cosine lift (:class:`~softgrip_env.mjcf.control.LiftSchedule`)."""
+        return LiftSchedule(
+            pressure_pa=self.pressure_pa,
+            close_s=self.close_s,
+            settle_s=self.settle_s,
+            lift_m=self.lift_m,
+            lift_s=self.lift_s,
+            hold_s=self.hold_s,
+            profile="cosine",
+        )
+
     def pressure_at(self, t_s: float) -> float:
-        """Commanded chamber pressure at time ``t_s`` (Pa)."""
-        return self.pressure_pa * min(1.0, t_s / self.close_s)
+        """Commanded chamber pressure at time ``t_s`` (Pa), from :attr:`schedule`."""
+        return self.schedule.pressure_at(t_s)
 
     def lift_at(self, t_s: float) -> float:
-        """Commanded mount height above its start at time ``t_s`` (m): a smooth (cosine) rise."""
-        t0 = self.close_s + self.settle_s
-        u = min(1.0, max(0.0, (t_s - t0) / self.lift_s))
-        return self.lift_m * 0.5 * (1.0 - math.cos(math.pi * u))
+        """Commanded mount height above its start at time ``t_s`` (m), from :attr:`schedule`."""
+        return self.schedule.lift_at(t_s)
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""Stepping helpers that validate commands and detect blow-ups.
+"""Stepping helpers that validate commands and detect blow-ups, and the scripted lift's timeline.
 
 MuJoCo clamps an out-of-range control silently and lets a NaN command poison the state; these
 helpers refuse both with a ``ValueError`` that names the value and the valid range, and turn a
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -18,6 +19,65 @@ from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
 
 class SimulationUnstable(RuntimeError):
     """MuJoCo reported a divergence (NaN/Inf state or a warning counter) during stepping."""
+
+
+LIFT_PROFILES = ("cosine", "linear")
+"""Mount height profiles of a :class:`LiftSchedule`: a smooth rise, or one at constant speed."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class LiftSchedule:
+    """The scripted grasp-and-lift timeline of the lifting scene (SI): the one schedule behind the
+    lifting-ball reproduction, the tasks' scripted policy and the lift benchmarks.
+
+    The chamber pressure of every finger ramps linearly from 0 to ``pressure_pa`` over ``close_s`` and
+    stays there; ``settle_s`` after the ramp the mount rises ``lift_m`` over ``lift_s`` (``profile``:
+    ``"cosine"``, a smooth start and stop, or ``"linear"``, at ``lift_m / lift_s``) and then holds for
+    ``hold_s``.
+    """
+
+    pressure_pa: float
+    close_s: float = 1.0
+    settle_s: float = 0.5
+    lift_m: float = 0.030
+    lift_s: float = 1.5
+    hold_s: float = 1.5
+    profile: str = "cosine"
+
+    def __post_init__(self) -> None:
+        for name in ("close_s", "lift_s", "hold_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name}={v!r} s is invalid: valid range is (0, inf) s")
+        if not (math.isfinite(self.settle_s) and self.settle_s >= 0):
+            raise ValueError(f"settle_s={self.settle_s!r} s is invalid: valid range is [0, inf) s")
+        if not (math.isfinite(self.lift_m) and self.lift_m >= 0):
+            raise ValueError(f"lift_m={self.lift_m!r} m is invalid: valid range is [0, inf) m")
+        if not (math.isfinite(self.pressure_pa) and self.pressure_pa >= 0):
+            raise ValueError(f"pressure_pa={self.pressure_pa!r} Pa is invalid: valid range is [0, inf) Pa")
+        if self.profile not in LIFT_PROFILES:
+            raise ValueError(f"profile={self.profile!r} is invalid: valid values are {LIFT_PROFILES}")
+
+    @property
+    def lift_start_s(self) -> float:
+        """When the mount starts to rise (s)."""
+        return self.close_s + self.settle_s
+
+    @property
+    def duration_s(self) -> float:
+        """The whole run: close, settle, lift, hold (s)."""
+        return self.close_s + self.settle_s + self.lift_s + self.hold_s
+
+    def pressure_at(self, t_s: float) -> float:
+        """Commanded chamber pressure at time ``t_s`` (Pa)."""
+        return self.pressure_pa * min(1.0, t_s / self.close_s)
+
+    def lift_at(self, t_s: float) -> float:
+        """Commanded mount height above its start at time ``t_s`` (m)."""
+        u = min(1.0, max(0.0, (t_s - self.lift_start_s) / self.lift_s))
+        if self.profile == "linear":
+            return self.lift_m * u
+        return self.lift_m * 0.5 * (1.0 - math.cos(math.pi * u))
 
 
 def check_pressures_pa(

@@ -184,8 +184,8 @@ def test_the_closed_fingers_stay_above_the_plate_and_a_plate_raised_into_them_is
     never blocks the closure); an object whose plate would be raised past that point is refused."""
     env = gym.make(GRASP).unwrapped
     plate_depth_m = GripperGeometry().mount_height_m - GripperGeometry().base_plate_top_m
-    assert 0.0 < env._reach_depth_m < plate_depth_m
-    raised = plate_depth_m - env._reach_depth_m + 1e-4
+    assert 0.0 < env.reach_depth_m < plate_depth_m
+    raised = plate_depth_m - env.reach_depth_m + 1e-4
     with pytest.raises(ValueError, match="raises the base plate into the closing fingers"):
         env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
 
@@ -199,17 +199,17 @@ def test_randomised_fingers_stay_above_the_plate_within_the_reach_bound_measured
     kwargs = {"randomize_actuation": True, "randomize_stiffness": finger_model == "chain"}
     env = gym.make(GRASP, finger_model=finger_model, **kwargs).unwrapped
     plate_depth_m = GripperGeometry().mount_height_m - GripperGeometry().base_plate_top_m
-    bound_m = env._max_reach_depth_m
-    assert env._reach_depth_m < bound_m < plate_depth_m
-    assert env._plate_margin_m == pytest.approx(plate_depth_m - bound_m, abs=1e-12)
+    bound_m = env.max_reach_depth_m
+    assert env.reach_depth_m < bound_m < plate_depth_m
     reaches = []
     for seed in range(30):
         env.reset(seed=seed)
-        reaches.append(env._reach_depth_m)
+        reaches.append(env.reach_depth_m)
     assert max(reaches) < bound_m
-    raised = plate_depth_m - bound_m + 1e-4
+    margin_m = plate_depth_m - bound_m  # how far the plate may rise before it meets the closing fingers
+    env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-(margin_m - 1e-4))})  # 0.1 mm short: accepted
     with pytest.raises(ValueError, match="raises the base plate into the closing fingers"):
-        env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
+        env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-(margin_m + 1e-4))})
 
 
 def test_graspable_range_excludes_a_sphere_that_the_closed_fingers_do_not_reach_and_it_is_not_lifted():

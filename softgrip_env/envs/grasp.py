@@ -1,5 +1,10 @@
 """Grasp-v0: lift an object drawn at every reset (spheres, cylinders, boxes of varied size, density
-and friction), optionally on fingers whose stiffness and actuation are randomised too."""
+and friction), optionally on fingers whose stiffness and actuation are randomised too.
+
+The task (object placement, graspable-range decision, info) is here; the finger factors are
+:mod:`softgrip_env.envs.finger_randomisation`, the graspable-range measurements
+:mod:`softgrip_env.envs.grasp_range`, the object distribution :mod:`softgrip_env.envs.objects`.
+"""
 
 from __future__ import annotations
 
@@ -11,20 +16,19 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.envs.base import CONTACT_SLOTS
+from softgrip_env.envs.finger_randomisation import (
+    MOMENT_GAIN_SCALE_RANGE,
+    STIFFNESS_SCALE_RANGE,
+    TIME_CONSTANT_SCALE_RANGE,
+    FingerRandomisation,
+)
+from softgrip_env.envs.grasp_range import GraspRangeProbe
 from softgrip_env.envs.lifting_ball import LiftingBallEnv
 from softgrip_env.envs.objects import ObjectDistribution, ObjectSpec, apply_object
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.finger_models import registry
 
 DEFAULT_RADIAL_SPACING_M = 0.035
 """Grasp's default spacing (m): the 60 mm objects keep 5 mm of clearance to the open fingers."""
-
-STIFFNESS_SCALE_RANGE = (0.8, 1.2)
-"""Per-finger factor on the bending stiffness when ``randomize_stiffness`` (dimensionless)."""
-MOMENT_GAIN_SCALE_RANGE = (0.85, 1.15)
-"""Per-finger factor on the pressure-to-moment gain when ``randomize_actuation`` (dimensionless)."""
-TIME_CONSTANT_SCALE_RANGE = (0.7, 1.4)
-"""Factor (shared by the fingers) on the pressure time constant when ``randomize_actuation`` (dimensionless)."""
 
 GRASPABLE_MIN_MEAN_OVERLAP_M = 0.001
 """Geometric half of the graspable range: the fingers, closed freely at p_max, would pass on
@@ -35,12 +39,6 @@ MIN_CLEARANCE_M = 0.002
 BASE_PLATE_BODY = "base_plate_body"
 """Mocap body that carries the base plate in the Grasp scene, so the plate can follow the object."""
 
-_FREE_CLOSURE_S = 1.5
-"""Settling time of the free closure at p_max used by the graspable-range check (s): 30 pressure
-time constants, and the fingers' first mode is well damped."""
-_BLOCKED_CLOSURE_S = 1.0
-"""Duration of the blocked closure at p_max that measures the grip's normal forces on the object (s):
-20 pressure time constants (14 at the slowest randomised time constant)."""
 _REACH_GRID_POINTS = 5
 """Values per randomised finger factor (stiffness, moment gain; each over its range) at which the
 construction closes the fingers to bound their reach over the randomisation (dimensionless count).
@@ -50,10 +48,6 @@ corner) for the default chain fingers, where the 5 x 5 grid's deepest reach is 1
 _REACH_GRID_ALLOWANCE_M = 1e-5
 """Added to the grid's deepest reach for the factors between its points (m): ten times the 1 um by
 which a finer grid goes deeper."""
-_BLOCKING_ARMATURE = 1e3
-"""Armature (kg, kg m^2) added to the object's six degrees of freedom during the blocked closure, so
-that the fingers cannot move it (the distribution's objects weigh at most 51 g; even a 1 kg object
-is held by a factor of 1000)."""
 
 
 class GraspEnv(LiftingBallEnv):
@@ -209,13 +203,9 @@ class GraspEnv(LiftingBallEnv):
         ):
             if not isinstance(value, bool):
                 raise TypeError(f"{label}={value!r} must be a bool")
-        self._finger = registry.get(self.finger_model)
-        if randomize_stiffness and not self._finger.stiffness_in_compiled_model:
-            valid = tuple(n for n in registry.names() if registry.get(n).stiffness_in_compiled_model)
-            raise ValueError(
-                f"randomize_stiffness=True is invalid for finger_model={self.finger_model!r}: its bending stiffness is "
-                f"compiled data (a new stiffness needs a rebuild); finger models that allow it: {valid}"
-            )
+        self._fingers = FingerRandomisation(
+            self.model, self.finger_model, self._p_ids, stiffness=randomize_stiffness, actuation=randomize_actuation
+        )
         clearance = self.gripper.radial_spacing_m - self.distribution.max_horizontal_radius_m
         if clearance < MIN_CLEARANCE_M:
             lowest = self.distribution.max_horizontal_radius_m + MIN_CLEARANCE_M
@@ -229,13 +219,16 @@ class GraspEnv(LiftingBallEnv):
         self._plate_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, BASE_PLATE_BODY)
         self._plate_mocap = int(m.body_mocapid[self._plate_body])
         self._finger_geoms = np.flatnonzero(self.queries.geom_finger >= 0)
-        self._nominal = {
-            "dof_damping": m.dof_damping.copy(),
-            "jnt_stiffness": m.jnt_stiffness.copy(),
-            "actuator_gainprm": m.actuator_gainprm.copy(),
-            "actuator_dynprm": m.actuator_dynprm.copy(),
-        }
-        self._scratch = mujoco.MjData(m)
+        self._probe = GraspRangeProbe(
+            m,
+            self.queries,
+            object_qpos_adr=self._obj_qpos,
+            object_dof_adr=self._obj_dof,
+            max_pressure_pa=self.max_pressure_pa,
+            normal_force_slice=self._force_slice,
+            contact_slots=CONTACT_SLOTS,
+        )
+        self._scratch = self._probe.scratch
         self._max_reach_depth_m = self._deepest_randomised_reach_m()
         self._closed_qpos = self._free_closure_qpos()  # after the grid: the nominal fingers' pose
         self._reach_depth_m = self._closed_reach_depth_m()
@@ -358,120 +351,49 @@ class GraspEnv(LiftingBallEnv):
 
     def _randomize_fingers(self) -> bool:
         """Draw the fingers' stiffness and actuation factors (if enabled); True when the model changed."""
-        if not (self.randomize_stiffness or self.randomize_actuation):
-            return False
-        rng = self.np_random
-        stiffness = rng.uniform(*STIFFNESS_SCALE_RANGE, size=self.n_fingers) if self.randomize_stiffness else None
-        if self.randomize_actuation:
-            gain = rng.uniform(*MOMENT_GAIN_SCALE_RANGE, size=self.n_fingers)
-            time_constant_factor = float(rng.uniform(*TIME_CONSTANT_SCALE_RANGE))
-        else:
-            gain, time_constant_factor = None, 1.0
-        self._set_finger_factors(stiffness, gain, time_constant_factor)
-        return True
-
-    def _set_finger_factors(
-        self, stiffness: np.ndarray | None, gain: np.ndarray | None, time_constant_factor: float = 1.0
-    ) -> None:
-        """Write the nominal finger fields times the given factors (dimensionless): per finger on the
-        bending stiffness (the damping by its square root) and on the moment gain, shared on the
-        pressure time constant; None leaves a field nominal."""
-        m, nom = self.model, self._nominal
-        m.jnt_stiffness[:] = nom["jnt_stiffness"]
-        m.dof_damping[:] = nom["dof_damping"]
-        m.actuator_gainprm[:] = nom["actuator_gainprm"]
-        m.actuator_dynprm[:] = nom["actuator_dynprm"]
-        finger, ids = self._finger, self._p_ids
-        if stiffness is not None:
-            for i in range(self.n_fingers):
-                finger.scale_bending_stiffness(m, i, float(stiffness[i]))
-        if gain is not None:
-            g = np.asarray(gain)
-            finger.set_moment_gains(m, ids, nom["actuator_gainprm"][ids, 0] * g, nom["actuator_gainprm"][ids, 1] * g)
-        finger.set_pressure_time_constant(m, ids, nom["actuator_dynprm"][ids, 0] * time_constant_factor)
+        return self._fingers.draw(self.np_random)
 
     def _deepest_randomised_reach_m(self) -> float:
         """Deepest reach of the freely closed fingers below the mounting face over the randomisation
         (m): the fingers closed at p_max on a ``_REACH_GRID_POINTS`` grid over each randomised
         factor's range, plus ``_REACH_GRID_ALLOWANCE_M``; 0 without randomisation. The settled pose
         does not depend on the time constant, which stays nominal. The model is left nominal."""
-        if not (self.randomize_stiffness or self.randomize_actuation):
+        if not self._fingers.enabled:
             return 0.0
-        n = self.n_fingers
-        stiffness = np.linspace(*STIFFNESS_SCALE_RANGE, _REACH_GRID_POINTS) if self.randomize_stiffness else [None]
-        gain = np.linspace(*MOMENT_GAIN_SCALE_RANGE, _REACH_GRID_POINTS) if self.randomize_actuation else [None]
         deepest = 0.0
-        try:
-            for k in stiffness:
-                for g in gain:  # the fingers do not touch each other closing freely: all three get (k, g)
-                    self._set_finger_factors(None if k is None else np.full(n, k), None if g is None else np.full(n, g))
-                    self._closed_qpos = self._free_closure_qpos()
-                    deepest = max(deepest, self._closed_reach_depth_m())
-        finally:
-            self._set_finger_factors(None, None)
+        # the fingers do not touch each other closing freely: all three get the same factors
+        for _ in self._fingers.grid(_REACH_GRID_POINTS):
+            self._closed_qpos = self._free_closure_qpos()
+            deepest = max(deepest, self._closed_reach_depth_m())
         return deepest + _REACH_GRID_ALLOWANCE_M
 
     # ------------------------------------------------------------------ graspable range
     def _free_closure_qpos(self) -> np.ndarray:
-        """qpos of the fingers closed freely at p_max for ``_FREE_CLOSURE_S``, the object far away."""
-        m, s = self.model, self._scratch
-        mujoco.mj_resetData(m, s)
-        s.qpos[self._obj_qpos : self._obj_qpos + 3] = (1.0, 1.0, 1.0)  # out of reach; it falls freely
-        s.ctrl[self._p_ids] = self.max_pressure_pa
-        mujoco.mj_step(m, s, nstep=math.ceil(_FREE_CLOSURE_S / m.opt.timestep))
-        return s.qpos.copy()
+        return self._probe.free_closure_qpos()
 
     def _closed_reach_depth_m(self) -> float:
-        """How far below the mounting face the lowest surface point of the freely closed fingers lies (m)."""
-        m, s = self.model, self._scratch
-        s.qpos[:] = self._closed_qpos
-        mujoco.mj_kinematics(m, s)
-        lowest = min(float(points[:, 2].min()) for points in self.queries.surface_points_m(s))
-        return self.gripper.mount_height_m - lowest
+        return self._probe.reach_depth_m(self._closed_qpos, self.gripper.mount_height_m)
 
     def blocked_closure_forces_n(self) -> np.ndarray:
         """Normal force of each finger on the object where it stands now (at reset: as placed), the
-        fingers closed at p_max on it for ``_BLOCKED_CLOSURE_S`` from straight while the object is
-        held still (N, per finger).
-
-        A scratch simulation (the episode's state is untouched); a large armature on the object's
-        degrees of freedom holds it, so the forces are those of the fingers alone, read from the
-        task's contact sensors as in the observation.
-        """
-        m, s, d = self.model, self._scratch, self.data
-        mujoco.mj_resetData(m, s)
-        q, dof = self._obj_qpos, self._obj_dof
-        s.qpos[q : q + 7] = d.qpos[q : q + 7]
-        s.mocap_pos[:] = d.mocap_pos
-        s.ctrl[self._p_ids] = self.max_pressure_pa
-        armature = m.dof_armature[dof : dof + 6].copy()
-        m.dof_armature[dof : dof + 6] += _BLOCKING_ARMATURE
-        try:
-            mujoco.mj_step(m, s, nstep=math.ceil(_BLOCKED_CLOSURE_S / m.opt.timestep))
-        finally:
-            m.dof_armature[dof : dof + 6] = armature
-        return s.sensordata[self._force_slice].reshape(self.n_fingers, CONTACT_SLOTS, 3)[:, :, 0].sum(axis=1)
+        fingers closed at p_max on it from straight while the object is held still (N, per finger;
+        :meth:`GraspRangeProbe.blocked_closure_forces_n`, a scratch simulation)."""
+        return self._probe.blocked_closure_forces_n(self.data)
 
     def free_closure_overlap_m(self) -> np.ndarray:
         """How far each finger, in its free closed pose at p_max, would pass into the object as
-        placed (m, per finger; 0 where it does not reach it).
+        placed (m, per finger; 0 where it does not reach it; :meth:`GraspRangeProbe.overlap_m`)."""
+        return self._probe.overlap_m(self._closed_qpos, self.data)
 
-        MuJoCo's collision detection gives the penetration depth of each finger-object contact
-        with the fingers posed and the object placed; nothing is simulated.
-        """
-        m, s, d = self.model, self._scratch, self.data
-        s.qpos[:] = self._closed_qpos
-        q = self._obj_qpos
-        s.qpos[q : q + 7] = d.qpos[q : q + 7]
-        s.mocap_pos[:] = d.mocap_pos
-        mujoco.mj_fwdPosition(m, s)
-        overlap = np.zeros(self.n_fingers)
-        for k in range(s.ncon):
-            c = s.contact[k]
-            i = self.queries.finger_of_contact(c)
-            if i >= 0:
-                overlap[i] = max(overlap[i], -float(c.dist))
-        return overlap
+    @property
+    def reach_depth_m(self) -> float:
+        """How far below the mounting face the current fingers, closed freely at p_max, reach (m)."""
+        return self._reach_depth_m
+
+    @property
+    def max_reach_depth_m(self) -> float:
+        """The bound on that reach over the finger randomisation, measured at construction (m)."""
+        return self._max_reach_depth_m
 
     @property
     def graspable(self) -> bool:
@@ -483,3 +405,11 @@ class GraspEnv(LiftingBallEnv):
         info.update(self._object_info)  # fixed for the episode: built at reset
         info["free_closure_overlap_m"] = self._overlap_m.copy()
         info["blocked_closure_force_n"] = self._blocked_force_n.copy()
+
+
+__all__ = [
+    "MOMENT_GAIN_SCALE_RANGE",
+    "STIFFNESS_SCALE_RANGE",
+    "TIME_CONSTANT_SCALE_RANGE",
+    "GraspEnv",
+]

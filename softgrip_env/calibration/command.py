@@ -78,6 +78,7 @@ def stress_surrogates_from(sweeps: list[Sweep]):
 
 def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: str) -> Path:
     """Sweep (markers) vs model (lines): tip dx and dz per sweep, and contact force for ball sweeps."""
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
     import matplotlib
 
     matplotlib.use("Agg")

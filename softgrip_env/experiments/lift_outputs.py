@@ -63,6 +63,7 @@ def _timeseries_csv(res: LiftResult) -> str:
 
 def plot_lift(results: list[LiftResult], path: Path) -> Path:
     """Pressure, contact force and ball height against time, one line style per load case."""
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
     import matplotlib
 
     matplotlib.use("Agg")

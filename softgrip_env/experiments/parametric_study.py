@@ -273,6 +273,7 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
                 raise FileNotFoundError(f"fem_sweeps_dir={folder}: no sweep {path.name} for RS {s / units.MM:g} mm")
             sweeps.append(read_sweep(path))
     else:
+        # the solver needs the optional fem extra (scikit-fem, meshio): imported only when it solves
         from softgrip_env.fem.sweep import SweepConfig, run_and_write
 
         folder = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="softgrip_fem_"))

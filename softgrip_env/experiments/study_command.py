@@ -50,6 +50,7 @@ def write_lift_map_outputs(result, out_dir: str | Path) -> list[Path]:
 
 
 def _plot_lift_map(result, path: Path) -> Path:
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
     import matplotlib
 
     matplotlib.use("Agg")

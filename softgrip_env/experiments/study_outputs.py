@@ -46,6 +46,7 @@ def read_results_csv(path: str | Path) -> list[dict[str, Any]]:
 
 def plot_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     """The paper's Figs. 9, 11 and 13 in its manner: one curve per clearance ratio against pressure."""
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
     import matplotlib
 
     matplotlib.use("Agg")

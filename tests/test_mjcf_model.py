@@ -10,10 +10,9 @@ import numpy as np
 import pytest
 
 from softgrip_env import ActuationParams, GripperGeometry, build_model
-from softgrip_env.calibration.params import default_actuation
 from softgrip_env.geometry import FingerGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import DEFAULT_FINGER_LENGTH_M
+from softgrip_env.mjcf.actuation import DEFAULT_FINGER_LENGTH_M, default_actuation
 from softgrip_env.mjcf.control import (
     LiftSchedule,
     check_pressures_pa,
@@ -223,8 +222,6 @@ def test_the_steel_ball_slips_out_because_grip_friction_is_below_its_weight():
     d, q, _ = _grasp_and_lift("chain", 7850.0, duration_s=4.0)
     g = GripperGeometry()
     weight_n = g.ball_mass_kg * 9.81
-    from softgrip_env.calibration.params import default_actuation
-
     mu = default_actuation("chain").friction
     # the grip just before lifting (t = 2 s) bounds what friction can carry
     d2, q2, _ = _grasp_and_lift("chain", 7850.0, duration_s=2.0)

@@ -14,8 +14,8 @@ NAMESPACE = "SoftGrip"
 
 # id, entry point, max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s), kwargs.
 # The kwargs are empty: each task's defaults live in its class, and the actuation defaults to
-# the finger model's fitted file named in softgrip_env.calibration.params (a new default file
-# is a new task version).
+# the finger model's default fitted file (its default_fitted_file in softgrip_env/mjcf/finger_models/;
+# a new default file is a new task version).
 _TASKS: tuple[tuple[str, str, int, dict[str, Any]], ...] = (
     ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", 200, {}),
     ("LiftingBall-v0", "softgrip_env.envs.lifting_ball:LiftingBallEnv", 400, {}),

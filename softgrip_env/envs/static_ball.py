@@ -70,7 +70,7 @@ class StaticBallEnv(SoftGripEnv):
     per finger, and finger von Mises and ball stresses.
 
     The fingers are the FEM-calibrated ones (the finger model's default fitted file,
-    `softgrip_env.calibration.params`). They are soft: the FEM's contact force on the ball at
+    `default_fitted_file` in `softgrip_env/mjcf/finger_models/`). They are soft: the FEM's contact force on the ball at
     RS 30 mm is 0.055 N per finger at 20 kPa, 0.33 N at 40 kPa and 0.60 N at 60 kPa, and the
     first contact comes at 20 / 35 / 45 kPa for RS 30 / 35 / 40 mm
     (`calibration/fem_sweeps/ball_rs*.csv`). The simulated fingers carry gravity, which the FEM

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from softgrip_env.calibration.fit import FitConfig, SweepCase, fit_actuation, sweeps_from_simulation
 from softgrip_env.envs.base import DEFAULT_CTRL_DT_S
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
@@ -142,3 +143,15 @@ def test_stiffness_scaling_halves_the_linear_bend_or_is_refused(finger_model):
         fm.scale_bending_stiffness(m, i, 2.0)
     after = _settled_bend_rad(m, 10e3)
     np.testing.assert_allclose(after, before / 2.0, rtol=0.01)
+
+
+@pytest.mark.parametrize("finger_model", MODELS)
+def test_a_fit_configuration_without_fields_fits_the_models_own_fields(finger_model):
+    """FitConfig's default fields are the model's fit_fields, each an ActuationParams field the fit has a
+    box for (fit_actuation accepts them: one iteration on a one-pressure free sweep of the model)."""
+    cfg = FitConfig(finger_model=finger_model, max_iter=1)
+    assert cfg.fit_fields == registry.get(finger_model).fit_fields
+    params = ActuationParams(finger_model=finger_model)
+    sweeps = sweeps_from_simulation(params, [SweepCase(spacing_m=None, pressure_pa=np.array([30e3]))])
+    result = fit_actuation(sweeps, params, cfg, progress=False)
+    assert result.params.finger_model == finger_model

@@ -22,7 +22,7 @@ import numpy as np
 
 from softgrip_env import paths, units
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
-from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, FitResult, fit_actuation
+from softgrip_env.calibration.fit import FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
@@ -154,7 +154,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="fitted JSON to write (default: calibration/fitted/<finger-model>_fit.json); never overwritten",
     )
-    parser.add_argument("--fields", default=",".join(FIT_FIELDS), help="comma-separated ActuationParams fields to fit")
+    parser.add_argument(
+        "--fields", default="", help="comma-separated ActuationParams fields to fit (default: the finger model's)"
+    )
     parser.add_argument(
         "--initial", type=Path, default=None, help="fitted JSON to start from (default: physical estimate)"
     )

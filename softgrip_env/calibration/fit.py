@@ -58,8 +58,9 @@ from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
 from softgrip_env.mjcf.staircase import pressure_staircase
 
-FIT_FIELDS = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3", "neutral_axis_depth_m")
-"""ActuationParams fields fitted by default."""
+FIT_FIELDS = registry.get(registry.DEFAULT_FINGER_MODEL).fit_fields
+"""ActuationParams fields fitted by default for the default finger model (each model names its own:
+:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fit_fields`)."""
 
 CALIBRATION_DETECTION_GAP_M = 0.003
 """Force-free contact detection band on the ball during calibration (m)."""
@@ -101,7 +102,7 @@ class FitConfig:
 
     Attributes:
         finger_model: a registered finger model (:mod:`softgrip_env.mjcf.finger_models.registry`).
-        fit_fields: the ``ActuationParams`` fields to fit.
+        fit_fields: the ``ActuationParams`` fields to fit; empty: the finger model's ``fit_fields``.
         hold_s: time each pressure of the staircase is held before reading the state (s).
         force_weight: weight of contact-force residuals relative to tip residuals (dimensionless).
         force_scale_fraction: force residual scale as a fraction of the largest FEM force.
@@ -120,7 +121,7 @@ class FitConfig:
     """
 
     finger_model: str = registry.DEFAULT_FINGER_MODEL
-    fit_fields: tuple[str, ...] = FIT_FIELDS
+    fit_fields: tuple[str, ...] = ()
     hold_s: float = 0.15
     force_weight: float = 1.0
     force_scale_fraction: float = 0.05
@@ -131,6 +132,10 @@ class FitConfig:
     xtol: float = 1e-5
     fd_step: float = 1e-4
     gripper: GripperGeometry | None = None
+
+    def __post_init__(self) -> None:
+        if not self.fit_fields:
+            object.__setattr__(self, "fit_fields", registry.get(self.finger_model).fit_fields)
 
 
 @dataclass

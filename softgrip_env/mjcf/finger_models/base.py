@@ -6,7 +6,8 @@ A finger model owns, for its kind of finger:
   number of segments (:meth:`FingerModel.n_segments`), its tip body (:meth:`FingerModel.tip_body`);
 * its default physics timestep and solver tolerance, and its default fitted actuation file;
 * its segment layout for the surface deformation measure (:meth:`FingerModel.surface_segments`);
-* which ``ActuationParams`` fields a fit may change and how they are changed in a compiled model
+* which ``ActuationParams`` fields a fit changes by default (:attr:`FingerModel.fit_fields`) and how
+  they are changed in a compiled model
   (:meth:`FingerModel.scale_bending_stiffness`, :meth:`FingerModel.set_moment_gains`,
   :meth:`FingerModel.set_pressure_time_constant`), and which need a new build
   (:attr:`FingerModel.stiffness_in_compiled_model`).
@@ -76,6 +77,13 @@ class FingerModel:
     stiffness_in_compiled_model: ClassVar[bool]
     """Whether :meth:`scale_bending_stiffness` can change the bending stiffness of a compiled model;
     False: a new stiffness needs a new build."""
+    fit_fields: ClassVar[tuple[str, ...]] = (
+        "bending_stiffness_n_m2",
+        "moment_per_pressure_m3",
+        "moment_gain_per_rad_m3",
+        "neutral_axis_depth_m",
+    )
+    """The ``ActuationParams`` fields a calibration fits by default (its fit configuration)."""
 
     # ------------------------------------------------------------------ construction
     def n_segments(self, n_links: int | None, finger: FingerGeometry) -> int:

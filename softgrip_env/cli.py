@@ -15,6 +15,8 @@ import importlib.util
 import os
 import sys
 
+from softgrip_env._version import __version__
+
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "build-assets": (
@@ -23,7 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "render": ("softgrip_env.commands.render", "render the fingers closing on the ball to an MP4"),
     "lift": (
-        "softgrip_env.experiments.lifting_ball",
+        "softgrip_env.experiments.lift_command",
         "the scripted lifting-ball reproduction (video, plots, report)",
     ),
     "study": (
@@ -41,7 +43,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "fingertip": ("softgrip_env.experiments.fingertip", "the fluid-filled fingertip model (paper Figs. 5-7)"),
     "fit-fingertip-pad": (
-        "softgrip_env.calibration.fingertip_pad_fit",
+        "softgrip_env.calibration.fingertip_pad_command",
         "fit the fingertip pad's contact law to the analytic fluid-finger model",
     ),
     "fingertip-validation": (
@@ -59,8 +61,6 @@ def choose_gl_backend() -> str:
 
 
 def _parser(available: dict[str, tuple[str, str]]) -> argparse.ArgumentParser:
-    from softgrip_env import __version__
-
     parser = argparse.ArgumentParser(prog="softgrip", description="Soft pneumatic gripper simulation (softgrip_env).")
     parser.add_argument("--version", action="version", version=f"softgrip_env {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

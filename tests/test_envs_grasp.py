@@ -18,6 +18,7 @@ from softgrip_env.envs.objects import ObjectDistribution, ObjectSpec, lowest_poi
 from softgrip_env.envs.scripted import RampThenLift, run_episode
 from softgrip_env.geometry.gripper import STEEL_DENSITY_KG_M3, GripperGeometry
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models.chain import hinge_joint_ids
 
 GRASP = "SoftGrip/Grasp-v0"
 
@@ -156,8 +157,9 @@ def test_finger_randomisation_stays_within_the_stated_bounds_and_restarts_from_n
         env.reset(seed=seed)
         plain.reset(seed=seed)
         m = env.model
-        for dofs in env._hinge_dofs:
-            joints = m.dof_jntid[dofs]
+        for i in range(env.n_fingers):
+            joints = hinge_joint_ids(m, i)
+            dofs = m.jnt_dofadr[joints]
             k = m.jnt_stiffness[joints] / nominal_k[joints]
             assert np.allclose(k, k[0]) and 0.8 <= k[0] <= 1.2
             np.testing.assert_allclose(m.dof_damping[dofs] / nominal_c[dofs], np.sqrt(k[0]), rtol=1e-12)
@@ -172,7 +174,7 @@ def test_finger_randomisation_stays_within_the_stated_bounds_and_restarts_from_n
 
 
 def test_the_rod_refuses_stiffness_randomisation():
-    with pytest.raises(ValueError, match="randomize_stiffness=True needs finger_model='chain'"):
+    with pytest.raises(ValueError, match="randomize_stiffness=True is invalid for finger_model='rod'"):
         gym.make(GRASP, finger_model="rod", randomize_stiffness=True)
 
 
@@ -182,8 +184,8 @@ def test_the_closed_fingers_stay_above_the_plate_and_a_plate_raised_into_them_is
     never blocks the closure); an object whose plate would be raised past that point is refused."""
     env = gym.make(GRASP).unwrapped
     plate_depth_m = GripperGeometry().mount_height_m - GripperGeometry().base_plate_top_m
-    assert 0.0 < env._reach_depth_m < plate_depth_m
-    raised = plate_depth_m - env._reach_depth_m + 1e-4
+    assert 0.0 < env.reach_depth_m < plate_depth_m
+    raised = plate_depth_m - env.reach_depth_m + 1e-4
     with pytest.raises(ValueError, match="raises the base plate into the closing fingers"):
         env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
 
@@ -197,17 +199,17 @@ def test_randomised_fingers_stay_above_the_plate_within_the_reach_bound_measured
     kwargs = {"randomize_actuation": True, "randomize_stiffness": finger_model == "chain"}
     env = gym.make(GRASP, finger_model=finger_model, **kwargs).unwrapped
     plate_depth_m = GripperGeometry().mount_height_m - GripperGeometry().base_plate_top_m
-    bound_m = env._max_reach_depth_m
-    assert env._reach_depth_m < bound_m < plate_depth_m
-    assert env._plate_margin_m == pytest.approx(plate_depth_m - bound_m, abs=1e-12)
+    bound_m = env.max_reach_depth_m
+    assert env.reach_depth_m < bound_m < plate_depth_m
     reaches = []
     for seed in range(30):
         env.reset(seed=seed)
-        reaches.append(env._reach_depth_m)
+        reaches.append(env.reach_depth_m)
     assert max(reaches) < bound_m
-    raised = plate_depth_m - bound_m + 1e-4
+    margin_m = plate_depth_m - bound_m  # how far the plate may rise before it meets the closing fingers
+    env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-(margin_m - 1e-4))})  # 0.1 mm short: accepted
     with pytest.raises(ValueError, match="raises the base plate into the closing fingers"):
-        env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-raised)})
+        env.reset(seed=0, options={"object": _sphere(0.050, depth_offset_m=-(margin_m + 1e-4))})
 
 
 def test_graspable_range_excludes_a_sphere_that_the_closed_fingers_do_not_reach_and_it_is_not_lifted():
@@ -280,20 +282,29 @@ def test_scripted_policy_lifts_heavy_slippery_objects_in_the_graspable_range(obj
     assert result["reset_info"]["graspable"] and result["success"]
 
 
+def _graspable_episodes(env: gym.Env, policy: RampThenLift, *, wanted: int, max_seeds: int) -> list[dict]:
+    """Episodes of seeds 0, 1, ... whose object is graspable, until ``wanted`` of them, from at most
+    ``max_seeds`` seeds. The cap has a margin over the measured share: 119 of the first 120 objects
+    are graspable with nominal fingers, 116 of 120 with randomised ones."""
+    results = []
+    for seed in range(max_seeds):
+        result = run_episode(env, policy, seed=seed, stop_on_success=True)
+        if result["reset_info"]["graspable"]:
+            results.append(result)
+            if len(results) == wanted:
+                return results
+    raise AssertionError(f"only {len(results)} of {max_seeds} seeded objects were graspable; {wanted} wanted")
+
+
 def test_scripted_policy_succeeds_on_at_least_80_percent_of_50_seeded_graspable_episodes():
-    """Seeds 0, 1, ... until 50 objects fall in the graspable range; the scripted policy (60 kPa ramp
+    """Seeds 0, 1, ... (at most 60) until 50 objects fall in the graspable range; the scripted policy (60 kPa ramp
     over 1 s, lift 30 mm at 0.04 m/s) lifts at least 40 of them, with no divergence. The range is
     measured (reach and friction capacity at p_max), not tuned to the policy."""
     env = gym.make(GRASP)
     policy = RampThenLift(env, 60e3)
-    results, seed = [], 0
-    while len(results) < 50:
-        result = run_episode(env, policy, seed=seed, stop_on_success=True)
-        seed += 1
-        if result["reset_info"]["graspable"]:
-            results.append(result)
+    results = _graspable_episodes(env, policy, wanted=50, max_seeds=60)
     successes = sum(r["success"] for r in results)
-    assert successes >= 40, f"{successes}/50 graspable objects lifted ({seed} seeds drawn)"
+    assert successes >= 40, f"{successes}/50 graspable objects lifted"
     assert not any(r["sim_unstable"] for r in results)
 
 
@@ -302,11 +313,6 @@ def test_scripted_policy_succeeds_on_at_least_80_percent_of_graspable_episodes_w
     measured on each reset's fingers), on 30 graspable episodes: at least 24 lifted."""
     env = gym.make(GRASP, randomize_stiffness=True, randomize_actuation=True)
     policy = RampThenLift(env, 60e3)
-    results, seed = [], 0
-    while len(results) < 30:
-        result = run_episode(env, policy, seed=seed, stop_on_success=True)
-        seed += 1
-        if result["reset_info"]["graspable"]:
-            results.append(result)
+    results = _graspable_episodes(env, policy, wanted=30, max_seeds=36)
     assert sum(r["success"] for r in results) >= 24
     assert not any(r["sim_unstable"] for r in results)

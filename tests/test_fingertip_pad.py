@@ -12,25 +12,27 @@ import mujoco
 import numpy as np
 import pytest
 
-from softgrip_env.calibration.fingertip_pad_fit import (
-    EQUILIBRIUM_RTOL,
+from softgrip_env.calibration.fingertip_pad_command import add_arguments, run_from_args
+from softgrip_env.calibration.fingertip_pad_files import (
     SHIPPED_INITIAL_PRESSURES_PA,
-    PadFitConfig,
-    PadFitError,
-    PlateRig,
-    add_arguments,
-    analytic_deflections_m,
-    fit_fingertip_pad,
     fitted_pad_name,
     fitted_pad_path,
     load_fitted_pad,
-    run_from_args,
+)
+from softgrip_env.calibration.fingertip_pad_fit import (
+    EQUILIBRIUM_RTOL,
+    PadFitConfig,
+    PadFitError,
+    PlateRig,
+    analytic_deflections_m,
+    fit_fingertip_pad,
 )
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, SCENES, build_model, build_spec
 from softgrip_env.mjcf.control import set_chamber_pressures
-from softgrip_env.mjcf.fingers import DEFAULT_N_LINKS, FINGER_CONAFFINITY, FINGER_CONTYPE
+from softgrip_env.mjcf.finger_models.chain import DEFAULT_N_LINKS
+from softgrip_env.mjcf.fingers import FINGER_CONAFFINITY, FINGER_CONTYPE
 from softgrip_env.mjcf.fingertip_pad import (
     FingertipPad,
     add_fingertip_pads,

@@ -20,12 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from softgrip_env import __version__, units
+from softgrip_env import paths, units
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
-from softgrip_env.calibration.fit import FIT_FIELDS, FitConfig, FitResult, fit_actuation
+from softgrip_env.calibration.fit import FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json
-from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.provenance import provenance
 
 
 def residual_table(sweeps: list[Sweep], result: FitResult) -> list[dict[str, Any]]:
@@ -51,7 +53,7 @@ def onset_table(sweeps: list[Sweep], result: FitResult) -> dict[str, dict[str, f
     """First pressure with contact (kPa) per ball sweep: sweep vs model."""
     out = {}
     for s, sim in zip(sweeps, result.simulated, strict=True):
-        if s.case != "ball":
+        if s.case != "ball" or s.spacing_m is None:
             continue
         model_on = sim.contact_force_n > 0
         onset = s.onset_pressure_pa()
@@ -76,6 +78,7 @@ def stress_surrogates_from(sweeps: list[Sweep]):
 
 def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: str) -> Path:
     """Sweep (markers) vs model (lines): tip dx and dz per sweep, and contact force for ball sweeps."""
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
     import matplotlib
 
     matplotlib.use("Agg")
@@ -83,7 +86,7 @@ def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: s
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for s, sim in zip(sweeps, result.simulated, strict=True):
-        label = "free" if s.case == "free" else f"RS {s.spacing_m / units.MM:g} mm"
+        label = "free" if s.case == "free" or s.spacing_m is None else f"RS {s.spacing_m / units.MM:g} mm"
         p = s.pressure_pa / units.KPA
         for ax, k, name in ((axes[0], 0, "dx"), (axes[1], 2, "dz")):
             line = ax.plot(p, sim.tip_disp_m[:, k] / units.MM, "-", label=f"{label} model")[0]
@@ -112,7 +115,7 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
     surrogates = stress_surrogates_from(sweeps)
     doc: dict[str, Any] = {
         "format": "softgrip_env fitted actuation v1",
-        "package_version": __version__,
+        **provenance(),
         "finger_model": cfg.finger_model,
         "params": result.params.to_dict(),
         "fit": {
@@ -144,22 +147,22 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep", type=Path, action="append", required=True, help="sweep CSV (repeatable)")
-    parser.add_argument("--finger-model", choices=("chain", "rod"), default="chain")
+    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument(
         "--out",
         type=Path,
         default=None,
         help="fitted JSON to write (default: calibration/fitted/<finger-model>_fit.json); never overwritten",
     )
-    parser.add_argument("--fields", default=",".join(FIT_FIELDS), help="comma-separated ActuationParams fields to fit")
+    parser.add_argument(
+        "--fields", default="", help="comma-separated ActuationParams fields to fit (default: the finger model's)"
+    )
     parser.add_argument(
         "--initial", type=Path, default=None, help="fitted JSON to start from (default: physical estimate)"
     )
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    from softgrip_env import paths
-    from softgrip_env.mjcf.actuation import load_actuation_file
 
     out = args.out if args.out is not None else paths.fitted_dir() / f"{args.finger_model}_fit.json"
     if out.exists():

@@ -42,19 +42,25 @@ import copy
 import time
 import warnings
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+from mujoco import minimize
 
 from softgrip_env.calibration.data import Sweep
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
 from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import pressure_staircase
 
-FIT_FIELDS = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3", "neutral_axis_depth_m")
-"""ActuationParams fields fitted by default."""
+FIT_FIELDS = registry.get(registry.DEFAULT_FINGER_MODEL).fit_fields
+"""ActuationParams fields fitted by default for the default finger model (each model names its own:
+:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fit_fields`)."""
 
 CALIBRATION_DETECTION_GAP_M = 0.003
 """Force-free contact detection band on the ball during calibration (m)."""
@@ -95,8 +101,8 @@ class FitConfig:
     """Settings of :func:`fit_actuation`.
 
     Attributes:
-        finger_model: ``"chain"`` or ``"rod"``.
-        fit_fields: the ``ActuationParams`` fields to fit.
+        finger_model: a registered finger model (:mod:`softgrip_env.mjcf.finger_models.registry`).
+        fit_fields: the ``ActuationParams`` fields to fit; empty: the finger model's ``fit_fields``.
         hold_s: time each pressure of the staircase is held before reading the state (s).
         force_weight: weight of contact-force residuals relative to tip residuals (dimensionless).
         force_scale_fraction: force residual scale as a fraction of the largest FEM force.
@@ -114,8 +120,8 @@ class FitConfig:
         gripper: layout for the simulations (the spacing is taken from each sweep); None: default.
     """
 
-    finger_model: str = "chain"
-    fit_fields: tuple[str, ...] = FIT_FIELDS
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
+    fit_fields: tuple[str, ...] = ()
     hold_s: float = 0.15
     force_weight: float = 1.0
     force_scale_fraction: float = 0.05
@@ -126,6 +132,10 @@ class FitConfig:
     xtol: float = 1e-5
     fd_step: float = 1e-4
     gripper: GripperGeometry | None = None
+
+    def __post_init__(self) -> None:
+        if not self.fit_fields:
+            object.__setattr__(self, "fit_fields", registry.get(self.finger_model).fit_fields)
 
 
 @dataclass
@@ -172,6 +182,7 @@ class SweepSimulator:
         gravity: bool = False,
     ):
         self.finger_model = finger_model
+        self.finger = registry.get(finger_model)
         self.gravity = gravity
         self.cases = cases
         self.hold_s = hold_s
@@ -185,13 +196,14 @@ class SweepSimulator:
         d = p.to_dict()
         for f in _GAIN_FIELDS:
             d.pop(f)
-        if self.finger_model == "chain":
-            # the chain's stiffness only sets hinge stiffness and damping: written into the copies
+        if self.finger.stiffness_in_compiled_model:
+            # the stiffness is written into the copies (e.g. the chain's hinge stiffness and damping)
             d.pop("bending_stiffness_n_m2")
         return tuple(sorted((k, round(v, 15) if isinstance(v, float) else v) for k, v in d.items()))
 
     def _models(self, p: ActuationParams) -> list[mujoco.MjModel]:
         key = self._structural_key(p)
+        nf = self.gripper.n_fingers
         if key not in self._cache:
             models = []
             for case in self.cases:
@@ -207,21 +219,17 @@ class SweepSimulator:
         out = []
         for m in self._cache[key]:
             mc = copy.copy(m)
-            for i in range(self.gripper.n_fingers):
-                a = mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
-                mc.actuator_gainprm[a, 0] = p.moment_per_pressure_m3
-                mc.actuator_gainprm[a, 1] = p.moment_gain_per_rad_m3
-                # Equilibria do not depend on the pressure lag; a short one lets each level settle
-                # in a fraction of the hold time.
-                mc.actuator_dynprm[a, 0] = CALIBRATION_PRESSURE_TIME_CONSTANT_S
-            if self.finger_model == "chain":
-                # hinge stiffness is EI / link length and the damping follows sqrt(stiffness)
-                # (fingers._first_mode_damping), so both scale from the built model
-                built = self._built_stiffness[key]
-                ratio = p.bending_stiffness_n_m2 / built
-                hinges = mc.jnt_stiffness > 0
-                mc.jnt_stiffness[hinges] *= ratio
-                mc.dof_damping[mc.jnt_dofadr[hinges]] *= np.sqrt(ratio)
+            ids = np.array(
+                [mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(nf)]
+            )
+            self.finger.set_moment_gains(mc, ids, p.moment_per_pressure_m3, p.moment_gain_per_rad_m3)
+            # Equilibria do not depend on the pressure lag; a short one lets each level settle
+            # in a fraction of the hold time.
+            self.finger.set_pressure_time_constant(mc, ids, CALIBRATION_PRESSURE_TIME_CONSTANT_S)
+            if self.finger.stiffness_in_compiled_model:
+                ratio = p.bending_stiffness_n_m2 / self._built_stiffness[key]
+                for i in range(nf):
+                    self.finger.scale_bending_stiffness(mc, i, ratio)
             if not self.gravity:
                 mc.opt.gravity[:] = 0.0
             ball = mujoco.mj_name2id(mc, mujoco.mjtObj.mjOBJ_GEOM, names.BALL_GEOM)
@@ -248,41 +256,28 @@ class SweepSimulator:
     def _run_case(
         self, models: list[mujoco.MjModel], pressures_pa: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from mujoco import batch
-
-        base = models[0]
-        b = batch.Batch(base, nsim=len(models), nthread=self.nthread or 0)
-        b.set_models(models)
-        tip_id = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SITE, names.tip_site(0))
-        act_ids = [
-            mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i))
-            for i in range(self.gripper.n_fingers)
-        ]
-        sid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.contact_sensor(0))
-        adr = int(base.sensor_adr[sid]) if sid >= 0 else -1
-        gid = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_SENSOR, names.gap_sensor(0))
-        gap_adr = int(base.sensor_adr[gid]) if gid >= 0 else -1
+        q = GripperQueries(models[0])
+        tip_id = q.tip_site_ids[0]
+        has_object = bool((q.contact_sensor_adrs >= 0).all())
         R = self.gripper.finger_rotation(0)
-        site_xpos = b.bind("site_xpos")
-        sensordata = b.bind("sensordata")
-        b.reset()
-        rest = np.array(site_xpos[:, tip_id, :])
-        nstep = max(1, int(round(self.hold_s / base.opt.timestep)))
         tips = np.zeros((len(models), len(pressures_pa), 3))
         forces = np.zeros((len(models), len(pressures_pa)))
         clearance = np.full((len(models), len(pressures_pa)), np.inf)
-        ctrl = np.zeros((len(models), base.nu))
-        for j, p in enumerate(pressures_pa):
-            ctrl[:, act_ids] = p
-            b.ctrl = ctrl
-            b.step(nstep=nstep)
-            b.forward()
-            tips[:, j] = (np.array(site_xpos[:, tip_id, :]) - rest) @ R
-            if adr >= 0:
-                forces[:, j] = np.linalg.norm(np.array(sensordata[:, adr + 1 : adr + 4]), axis=1)
-            if gap_adr >= 0:
-                sd = np.array(sensordata[:, gap_adr : gap_adr + 2])
-                clearance[:, j] = np.where(sd[:, 0] > 0, sd[:, 1], np.inf)
+        rest: list[np.ndarray] = []
+        steps = pressure_staircase(
+            models,
+            pressures_pa,
+            hold_s=self.hold_s,
+            nthread=self.nthread,
+            on_rest=lambda state: rest.append(np.array(state.site_xpos[:, tip_id, :])),
+        )
+        for level in steps:
+            j, state = level.index, level.state
+            tips[:, j] = (np.array(state.site_xpos[:, tip_id, :]) - rest[0]) @ R
+            if has_object:
+                sd = np.array(state.sensordata)
+                forces[:, j] = q.net_contact_forces_n(sd)[:, 0]
+                clearance[:, j] = q.clearance_m(sd)[:, 0]
         return tips, forces, clearance
 
 
@@ -304,13 +299,14 @@ def residual_vector(
     tip_scale, force_scale = _residual_scales(sweeps, cfg)
     parts = []
     for s, sim in zip(sweeps, simulated, strict=True):
-        has_force = s.case == "ball" and s.contact_force_n is not None
-        free_rows = s.contact_force_n <= 0 if has_force else np.ones(len(s.pressure_pa), dtype=bool)
+        fem_force = s.contact_force_n if s.case == "ball" else None
+        has_force = fem_force is not None
+        free_rows = fem_force <= 0 if fem_force is not None else np.ones(len(s.pressure_pa), dtype=bool)
         rows = free_rows if precontact_only else np.ones_like(free_rows)
         weight = cfg.free_tip_weight if s.case == "free" else 1.0
         parts.append((weight * (sim.tip_disp_m - s.tip_disp_m)[rows][:, [0, 2]] / tip_scale).ravel())
-        if has_force and not precontact_only:
-            parts.append(cfg.force_weight * (sim.contact_force_n - s.contact_force_n) / force_scale)
+        if fem_force is not None and not precontact_only:
+            parts.append(cfg.force_weight * (sim.contact_force_n - fem_force) / force_scale)
         if has_force and sim.clearance_m is not None:
             # where the sweep has no contact the model must keep clear of the ball: a hinge on
             # the clearance, smooth in the parameters, keeps the contact onset in its bracket
@@ -457,8 +453,6 @@ def _least_squares(
         were clipped into it (see :attr:`FitResult.start_clipped`; each also raises a
         ``RuntimeWarning``).
     """
-    from mujoco import minimize
-
     length_m = sim.gripper.finger.length_m
 
     def residual(X: np.ndarray) -> np.ndarray:
@@ -506,8 +500,6 @@ def sweeps_from_simulation(
     params: ActuationParams, cases: list[SweepCase], *, hold_s: float = 0.15, gripper: GripperGeometry | None = None
 ) -> list[Sweep]:
     """Sweeps made by the fast model itself (for synthetic-recovery checks and comparisons)."""
-    from pathlib import Path
-
     sim = SweepSimulator(params.finger_model, cases, hold_s=hold_s, gripper=gripper).run([params])[0]
     out = []
     for case, s in zip(cases, sim, strict=True):

@@ -34,6 +34,7 @@ import inspect
 import math
 import os
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -43,21 +44,18 @@ from gymnasium import spaces
 
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
-from softgrip_env.mjcf.actuation import FINGER_MODELS, ActuationParams
-from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_spec, resolve_actuation
+from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.builder import build_spec, resolve_actuation
 from softgrip_env.mjcf.control import warning_counts
-from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
+from softgrip_env.render import FrameRenderer
 
 RENDER_MODES = ("rgb_array", "depth_array")
 """``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
 
-UNSTABLE_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADCTRL,
-)
-"""MuJoCo warnings that mean the simulation diverged (MuJoCo resets the state when it raises them)."""
+UNSTABLE_WARNINGS = DIVERGENCE_WARNINGS
+"""MuJoCo warnings that mean the simulation diverged (:data:`softgrip_env.mjcf.queries.DIVERGENCE_WARNINGS`)."""
 
 DEFAULT_CTRL_DT_S = 0.02
 """Default control period (s): 50 Hz."""
@@ -69,19 +67,32 @@ with one or two links, a rod finger with a few edges."""
 _DATA_FORCE = 2  # mjtConDataType bit: the contact force in the contact frame (normal first)
 _REDUCE_MAXFORCE = 2  # mjtConReduce: the strongest contacts first
 
-OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {
-    "chamber_pressure_fraction": (0.0, 1.0),
-    "bend_angle_rad": (-2.0 * math.pi, 2.0 * math.pi),
-    "tip_pos_m": (-0.25, 0.25),
-    "object_pos_m": (-0.5, 0.5),
-    "object_vel_m_s": (-5.0, 5.0),
-    "contact_force_n": (0.0, 500.0),
-    "mount_height_m": (-0.01, 0.07),
-    "mount_target_m": (0.0, 0.06),
-}
-"""Bounds of each observation part, in its unit (the Box's low and high). They lie beyond what the
-physics reaches, except where an object has fallen off the plate (its position and speed are then
-clipped to them)."""
+
+@dataclass(frozen=True)
+class ObservationTerm:
+    """One named part of the flat observation, declared once: the observation space, its order, the
+    ``observation_structure`` and the documented tables all come from these.
+
+    Attributes:
+        name: the part's name, with its unit suffix.
+        fixed_size: values that do not depend on the finger count (dimensionless count).
+        per_finger: values per finger (dimensionless count); the size is ``fixed_size + per_finger * n``.
+        bounds: (low, high) of every value, in the part's unit; the observation is clipped to them.
+        getter: ``env -> values``, read after the physics (floats, flattened in this order).
+        lift_only: the part exists only in tasks with a mount command (``HAS_LIFT``).
+    """
+
+    name: str
+    fixed_size: int
+    per_finger: int
+    bounds: tuple[float, float]
+    getter: Callable[[SoftGripEnv], Any]
+    lift_only: bool = False
+
+    def size(self, n_fingers: int) -> int:
+        """Values of this part for ``n_fingers`` fingers (dimensionless count)."""
+        return self.fixed_size + self.per_finger * n_fingers
+
 
 MAX_RENDER_SIZE_PX = (1280, 720)
 """Largest frame (width, height) in pixels: the offscreen buffer the builder allocates."""
@@ -96,13 +107,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     ``_terminated``. The user manual of each task is its class docstring.
 
     Args:
-        finger_model: ``"chain"`` (hinged links, default) or ``"rod"`` (1D flex elastic rod).
+        finger_model: a registered finger model (``softgrip_env.mjcf.finger_models.registry.names()``,
+            the default first: the hinged-link chain; the 1D flex rod).
         radial_spacing_m: gripper axis to each finger's inner face, the paper's RS (m).
         ctrl_dt_s: control period (s); must be an integer multiple of ``sim_dt_s``.
         sim_dt_s: physics timestep (s); None picks the largest step no longer than the finger
-            model's default (``builder.DEFAULT_TIMESTEP_S``) that divides ``ctrl_dt_s``.
+            model's default (its ``default_timestep_s``) that divides ``ctrl_dt_s``.
         actuation_file: fitted actuation JSON (path), or None for the finger model's default
-            (``softgrip_env.calibration.params.default_actuation``).
+            (``softgrip_env.mjcf.actuation.default_actuation``).
         reward_weights: term name -> weight (dimensionless, >= 0); merged over the task's
             ``DEFAULT_REWARD_WEIGHTS``, so a partial mapping changes only the named terms.
         shared_pressure: one pressure action for all fingers instead of one per finger.
@@ -116,7 +128,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         ValueError: a value outside its valid range.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    """Gymnasium's metadata (an instance attribute in ``gymnasium.Env``); ``render_fps`` follows ``ctrl_dt_s``."""
     SCENE: ClassVar[str] = "static_ball"
     HAS_LIFT: ClassVar[bool] = False
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
@@ -124,7 +137,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def __init__(
         self,
         *,
-        finger_model: str = "chain",
+        finger_model: str = registry.DEFAULT_FINGER_MODEL,
         radial_spacing_m: float = 0.030,
         ctrl_dt_s: float = DEFAULT_CTRL_DT_S,
         sim_dt_s: float | None = None,
@@ -142,8 +155,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"{type(self).__name__} got unknown keyword argument(s) {sorted(unknown)}; valid ones are "
                 f"{sorted(self.valid_kwargs())}"
             )
-        if finger_model not in FINGER_MODELS:
-            raise ValueError(f"finger_model={finger_model!r} is invalid: valid values are {FINGER_MODELS}")
+        registry.check_name(finger_model)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode={render_mode!r} is invalid: valid values are None and {RENDER_MODES}")
         if not isinstance(shared_pressure, bool):
@@ -179,7 +191,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self.model: mujoco.MjModel = spec.compile()
         self.data: mujoco.MjData = mujoco.MjData(self.model)
         self.queries = GripperQueries(self.model)
-        self._renderer = None
+        self._renderer: FrameRenderer | None = None
         self._init_ids()
 
         self.max_pressure_pa = float(self.actuation.max_pressure_pa)
@@ -189,13 +201,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self.action_structure["mount_lift"] = 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(sum(self.action_structure.values()),), dtype=np.float32)
         self._n_pressure_actions = n_p
-        parts = self._observation_parts()
-        self.observation_structure: dict[str, int] = {name: size for name, (size, _, _) in parts.items()}
-        self._obs_low = np.concatenate([np.full(size, lo) for size, lo, _ in parts.values()])
-        self._obs_high = np.concatenate([np.full(size, hi) for size, _, hi in parts.values()])
+        terms = self._observation_terms()
+        self._obs_getters = tuple(t.getter for t in terms)
+        self.observation_structure: dict[str, int] = {t.name: t.size(self.n_fingers) for t in terms}
+        self._obs_low = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[0]) for t in terms])
+        self._obs_high = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[1]) for t in terms])
         n_obs = self._obs_low.size
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float64)
-        self._inv_max_pressure = 1.0 / self.max_pressure_pa
+        self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
 
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
         self._terms: list[tuple[str, float, float, Callable[[], float]]] = []
@@ -204,12 +217,15 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self._terms.append((f"reward_{term}", weight, sign, fn))
 
         self._p_cmd_pa = np.zeros(self.n_fingers)
-        self._forces_n = np.zeros(self.n_fingers)
-        self._mount_target_m = 0.0
+        self._forces_n: np.ndarray = np.zeros(self.n_fingers)
+        self._mount_target_m: float = 0.0
         self._unstable = False
         self._unstable_warnings: dict[str, int] = {}
         self._last_obs = np.zeros(n_obs)
         self._last_info: dict[str, Any] = {}
+        sizes = {t.name: int(np.size(t.getter(self))) for t in terms}
+        if sizes != self.observation_structure:
+            raise RuntimeError(f"observation getters give sizes {sizes}, declared {self.observation_structure}")
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
@@ -281,22 +297,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._v_xpos, self._v_qpos, self._v_qvel = d.xpos, d.qpos, d.qvel
         self._v_sensor, self._v_warn, self._v_ctrl = d.sensordata, d.warning.number, d.ctrl
 
-    def _observation_parts(self) -> dict[str, tuple[int, float, float]]:
-        """Name -> (size, low, high) of each observation part, in order; the bounds are in the
-        part's unit and the observation is clipped to them (see ``OBSERVATION_BOUNDS``)."""
-        n = self.n_fingers
-        sizes = {
-            "chamber_pressure_fraction": n,
-            "bend_angle_rad": n,
-            "tip_pos_m": 3 * n,
-            "object_pos_m": 3,
-            "object_vel_m_s": 3,
-            "contact_force_n": n,
-            "mount_height_m": 1,
-        }
-        if self.HAS_LIFT:
-            sizes["mount_target_m"] = 1
-        return {name: (size, *OBSERVATION_BOUNDS[name]) for name, size in sizes.items()}
+    def _observation_terms(self) -> tuple[ObservationTerm, ...]:
+        """This task's observation parts, in order (:data:`OBSERVATION_TERMS`)."""
+        return tuple(t for t in OBSERVATION_TERMS if self.HAS_LIFT or not t.lift_only)
 
     def _resolve_reward_weights(self, reward_weights: Mapping[str, float] | None) -> dict[str, float]:
         weights = dict(self.DEFAULT_REWARD_WEIGHTS)
@@ -319,9 +322,11 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _term_method(self, term: str) -> tuple[Callable[[], float], float]:
         reward = getattr(self, f"_reward_{term}", None)
         cost = getattr(self, f"_cost_{term}", None)
-        if (reward is None) == (cost is None):
-            raise TypeError(f"{type(self).__name__} must define exactly one of _reward_{term} and _cost_{term}")
-        return (reward, 1.0) if reward is not None else (cost, -1.0)
+        if reward is not None and cost is None:
+            return reward, 1.0
+        if cost is not None and reward is None:
+            return cost, -1.0
+        raise TypeError(f"{type(self).__name__} must define exactly one of _reward_{term} and _cost_{term}")
 
     def split_observation(self, observation: np.ndarray) -> dict[str, np.ndarray]:
         """The named parts of a flat observation (views into it), as in ``observation_structure``."""
@@ -419,8 +424,6 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
             return None
         if self._renderer is None:
-            from softgrip_env.render import FrameRenderer
-
             self._renderer = FrameRenderer(self.model, self.width, self.height, fast=True)
         if self.render_mode == "rgb_array":
             return self._renderer.rgb(self.data, self.camera)
@@ -475,24 +478,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _raw_obs(self) -> np.ndarray:
         """The observation before clipping (a new array), so that a non-finite value can still be seen."""
-        mount = self._v_xpos[self._mount_body]
-        if self._obj_dof >= 0:  # free joint: its first three velocities are the world-frame linear velocity
-            vel = self._v_qvel[self._obj_dof : self._obj_dof + 3]
-            if self.HAS_LIFT:
-                vel = vel - (0.0, 0.0, self._v_qvel[self._slide_dof])
-        else:
-            vel = (0.0, 0.0, 0.0)
-        return np.concatenate(
-            (
-                self._v_act[self._p_act_adr] * self._inv_max_pressure,
-                self._v_ten[self._bend_ids],
-                (self._v_site[self._tip_ids] - mount).ravel(),
-                self._v_xpos[self._obj_body] - mount,
-                vel,
-                self._forces_n,
-                (self._mount_height_m(), self._mount_target_m) if self.HAS_LIFT else (0.0,),
-            )
-        )
+        return np.concatenate([get(self) for get in self._obs_getters])  # each getter gives a flat sequence
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()
@@ -534,6 +520,35 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._last_obs.copy(), 0.0, False, True, info
 
 
+def _object_velocity_m_s(env: SoftGripEnv) -> Any:
+    if env._obj_dof < 0:
+        return (0.0, 0.0, 0.0)
+    vel = env._v_qvel[env._obj_dof : env._obj_dof + 3]  # a free joint's first three: world linear velocity
+    return vel - (0.0, 0.0, env._v_qvel[env._slide_dof]) if env.HAS_LIFT else vel
+
+
+OBSERVATION_TERMS: tuple[ObservationTerm, ...] = (
+    ObservationTerm(
+        "chamber_pressure_fraction", 0, 1, (0.0, 1.0), lambda e: e._v_act[e._p_act_adr] * e._inv_max_pressure
+    ),
+    ObservationTerm("bend_angle_rad", 0, 1, (-2.0 * math.pi, 2.0 * math.pi), lambda e: e._v_ten[e._bend_ids]),
+    ObservationTerm(
+        "tip_pos_m", 0, 3, (-0.25, 0.25), lambda e: (e._v_site[e._tip_ids] - e._v_xpos[e._mount_body]).ravel()
+    ),
+    ObservationTerm("object_pos_m", 3, 0, (-0.5, 0.5), lambda e: e._v_xpos[e._obj_body] - e._v_xpos[e._mount_body]),
+    ObservationTerm("object_vel_m_s", 3, 0, (-5.0, 5.0), _object_velocity_m_s),
+    ObservationTerm("contact_force_n", 0, 1, (0.0, 500.0), lambda e: e._forces_n),
+    ObservationTerm("mount_height_m", 1, 0, (-0.01, 0.07), lambda e: (e._mount_height_m(),)),
+    ObservationTerm("mount_target_m", 1, 0, (0.0, 0.06), lambda e: (e._mount_target_m,), lift_only=True),
+)
+"""The observation parts of every task, in order. Positions and velocities are relative to the gripper
+frame (the mount's origin, world axes). The bounds lie beyond what the physics reaches, except where an
+object has fallen off the plate (its position and speed are then clipped to them)."""
+
+OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {t.name: t.bounds for t in OBSERVATION_TERMS}
+"""Bounds of each observation part, in its unit (the Box's low and high), from :data:`OBSERVATION_TERMS`."""
+
+
 def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tuple[float, float, int]:
     """Validate the control period and physics step (s); return them with the substep count.
 
@@ -551,7 +566,7 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
     if not 0.0 < ctrl_dt_s <= 1.0:
         raise ValueError(f"ctrl_dt_s={ctrl_dt_s!r} is invalid: valid range is (0, 1] s")
     if sim_dt_s is None:
-        n = math.ceil(ctrl_dt_s / DEFAULT_TIMESTEP_S[finger_model] - 1e-9)
+        n = math.ceil(ctrl_dt_s / registry.get(finger_model).default_timestep_s - 1e-9)
         return float(ctrl_dt_s), float(ctrl_dt_s) / n, n
     if not sim_dt_s > 0.0:
         raise ValueError(f"sim_dt_s={sim_dt_s!r} is invalid: it must be > 0 s")

@@ -21,9 +21,17 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+from mujoco import batch
+from tqdm import tqdm
 
 from softgrip_env import units
+from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
 from softgrip_env.experiments.lifting_ball import LiftConfig
+from softgrip_env.geometry import GripperGeometry
+from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import check_batch_stable, raise_batch_error
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -31,7 +39,7 @@ class LiftMapConfig:
     """The grid (SI) and the scripted run used at each point.
 
     Attributes:
-        finger_model: ``"chain"`` or ``"rod"``; every run uses it.
+        finger_model: a registered finger model (``registry.names()``); every run uses it.
         actuation_file: fitted actuation file; None: the finger model's default. Every run uses it.
         pressures_pa: chamber pressures of the grid (Pa), each in ``[0, max_pressure_pa]`` of the actuation.
         spacings_m: radial spacings of the grid (m).
@@ -43,7 +51,7 @@ class LiftMapConfig:
         control_period_s: how often the commands are updated and the ball height sampled (s).
     """
 
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     actuation_file: str | None = None
     pressures_pa: tuple[float, ...] = tuple(float(p) * units.KPA for p in range(5, 61, 5))
     spacings_m: tuple[float, ...] = (0.030, 0.035, 0.040)
@@ -52,8 +60,6 @@ class LiftMapConfig:
     control_period_s: float = 0.05
 
     def __post_init__(self) -> None:
-        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-
         run = self.run
         if run is None:
             run = LiftConfig(render=False, finger_model=self.finger_model, actuation_file=self.actuation_file)
@@ -74,11 +80,18 @@ class LiftMapConfig:
             check_pressure_pa(f"pressures_pa[{k}]", p, limit)
         object.__setattr__(self, "run", run)
 
+    @property
+    def lift_run(self) -> LiftConfig:
+        """``run`` as set by the constructor (never None once built)."""
+        if self.run is None:
+            raise RuntimeError("LiftMapConfig.run is None: the constructor sets it")
+        return self.run
+
     @classmethod
     def coarse(cls, **changes: Any) -> LiftMapConfig:
         """A small grid with the short run of :meth:`LiftConfig.coarse`, for tests."""
         model = {k: changes[k] for k in ("finger_model", "actuation_file") if k in changes}
-        base = dict(
+        base: dict[str, Any] = dict(
             pressures_pa=(5e3, 20e3, 40e3),
             spacings_m=(0.030, 0.040),
             ball_diameters_m=(0.040, 0.050),
@@ -102,25 +115,13 @@ class LiftMapResult:
 
 def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResult:
     """Run every (spacing, diameter, pressure) point of the map (module docstring)."""
-    from mujoco import batch
-    from tqdm import tqdm
-
-    from softgrip_env.experiments.common import (
-        check_batch_stable,
-        contact_found,
-        contact_sensor_adrs,
-        raise_batch_error,
-    )
-    from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model
-    from softgrip_env.mjcf.queries import GripperQueries
 
     t0 = time.perf_counter()
     base = GripperGeometry()
     plate_depth = base.ball_center_depth_m + base.ball_radius_m
     rows: list[dict[str, Any]] = []
     mins: dict[tuple[float, float], float | None] = {}
-    run = config.run
+    run = config.lift_run
     pairs = [(s, d) for s in config.spacings_m for d in config.ball_diameters_m]
     for s, d in tqdm(pairs, desc="lift map", unit="pair", disable=not progress):
         key = (round(s / units.MM, 6), round(d / units.MM, 6))
@@ -145,7 +146,6 @@ def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResu
         if not run.gravity:
             model.opt.gravity[:] = 0.0
         q = GripperQueries(model)
-        adrs = contact_sensor_adrs(model, q.n_fingers)
         n = len(points)
         labels = [
             f"lift-map case at {pt.pressure_pa / units.KPA:g} kPa, RS {key[0]:g} mm, ball {key[1]:g} mm"
@@ -175,7 +175,7 @@ def run_lift_map(config: LiftMapConfig, *, progress: bool = True) -> LiftMapResu
                 raise_batch_error(exc, case)
             check_batch_stable(b, qpos, qvel, case)
             heights[c] = np.array(xpos[:, q.ball_body_id, 2]) - z0
-            touched |= contact_found(np.array(sensordata), adrs).any(axis=1)
+            touched |= q.contact_found(np.array(sensordata)).any(axis=1)
         times = (np.arange(n_chunks) + 1) * chunk * dt
         window = times >= times[-1] - run.success_hold_s
         # ball height above the plate = its rise (it starts resting on the plate)

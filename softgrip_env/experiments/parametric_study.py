@@ -29,14 +29,26 @@ Backends
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from softgrip_env import units
+from softgrip_env.calibration.data import read_sweep
+from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
+from softgrip_env.calibration.surrogates import surrogates_for
+from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
+from softgrip_env.geometry import GripperGeometry
+from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
+from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.queries import GripperQueries
+from softgrip_env.mjcf.staircase import BatchState, pressure_staircase
 
 PAPER_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
 """First pressure with contact stated by Jo & Ngu (2024) for RS 30, 35, 40 mm (5 kPa steps)."""
@@ -64,7 +76,7 @@ class StaticBallStudyConfig:
 
     Attributes:
         backend: ``"mujoco"`` or ``"fem"``.
-        finger_model: ``"chain"`` or ``"rod"`` (MuJoCo backend).
+        finger_model: a registered finger model (``registry.names()``) (MuJoCo backend).
         actuation_file: fitted actuation file; None: the finger model's default (MuJoCo backend only).
         pressures_pa: chamber pressures (Pa), ascending, in ``(0, max_pressure_pa]`` of the actuation
             (MuJoCo backend) or ``(0, MAX_PRESSURE_LIMIT_PA]`` (FEM backend).
@@ -78,7 +90,7 @@ class StaticBallStudyConfig:
     """
 
     backend: str = "mujoco"
-    finger_model: str = "chain"
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
     actuation_file: str | None = None
     pressures_pa: tuple[float, ...] = tuple(float(p) * units.KPA for p in range(5, 61, 5))
     spacings_m: tuple[float, ...] = (0.030, 0.035, 0.040)
@@ -90,8 +102,6 @@ class StaticBallStudyConfig:
     def __post_init__(self) -> None:
         if self.backend not in ("mujoco", "fem"):
             raise ValueError(f"backend={self.backend!r} is invalid: valid values are ('mujoco', 'fem')")
-        from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-        from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 
         if self.backend == "fem":
             for name, value, none in (
@@ -176,21 +186,6 @@ def run_static_ball_study(
 
 
 def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult:
-    from mujoco import batch
-    from tqdm import tqdm
-
-    from softgrip_env.calibration.fit import CALIBRATION_PRESSURE_TIME_CONSTANT_S
-    from softgrip_env.calibration.surrogates import surrogates_for
-    from softgrip_env.experiments.common import (
-        check_batch_stable,
-        contact_found,
-        contact_sensor_adrs,
-        net_contact_forces_n,
-        raise_batch_error,
-    )
-    from softgrip_env.geometry import GripperGeometry
-    from softgrip_env.mjcf.builder import build_model
-    from softgrip_env.mjcf.queries import GripperQueries
 
     t0 = time.perf_counter()
     grippers = [GripperGeometry(radial_spacing_m=s) for s in config.spacings_m]
@@ -199,48 +194,40 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
         for g in grippers
     ]
     queries = [GripperQueries(m) for m in models]
+    finger = registry.get(config.finger_model)
     for m, q in zip(models, queries, strict=True):
         # equilibria do not depend on the pressure lag; a short one settles each level sooner
-        m.actuator_dynprm[q.pressure_actuator_ids, 0] = CALIBRATION_PRESSURE_TIME_CONSTANT_S
+        finger.set_pressure_time_constant(m, q.pressure_actuator_ids, CALIBRATION_PRESSURE_TIME_CONSTANT_S)
         if not config.gravity:
             m.opt.gravity[:] = 0.0
     surrogates = surrogates_for(config.actuation_file, config.finger_model)
-    b = batch.Batch(models[0], nsim=len(models))
-    b.set_models(models)
-    xpos, xmat, site_xpos, sensordata = b.bind("xpos"), b.bind("xmat"), b.bind("site_xpos"), b.bind("sensordata")
-    qpos, qvel = b.bind("qpos"), b.bind("qvel")
-    b.reset()
-    for k, q in enumerate(queries):
-        q.set_reference_surface(_DataView(np.array(xpos[k]), np.array(xmat[k])))
     base = models[0]
     q0 = queries[0]
     tip = q0.tip_site_ids[0]
-    rest = np.array(site_xpos[:, tip, :])
     R = grippers[0].finger_rotation(0)
+    rest: list[np.ndarray] = []
+
+    def at_rest(state: BatchState) -> None:
+        rest.append(np.array(state.site_xpos[:, tip, :]))
+        for k, q in enumerate(queries):
+            q.set_reference_surface(_DataView(np.array(state.xpos[k]), np.array(state.xmat[k])))
+
+    def case(k: int, p: float) -> str:
+        return f"static-ball case at {p / units.KPA:g} kPa, RS {config.spacings_m[k] / units.MM:g} mm"
+
     # the three fingers are the same mechanism at the same pressure: finger 0 stands for them, as in the FEM
-    adr0 = contact_sensor_adrs(base, 1)
-    nstep = max(1, int(round(config.hold_s / base.opt.timestep)))
-    ctrl = np.zeros((len(models), base.nu))
     rows = []
-    for p in tqdm(config.pressures_pa, desc="static-ball study (mujoco)", unit="level", disable=not progress):
-        ctrl[:, q0.pressure_actuator_ids] = p
-        b.ctrl = ctrl
-
-        def case(k: int, p: float = p) -> str:
-            return f"static-ball case at {p / units.KPA:g} kPa, RS {config.spacings_m[k] / units.MM:g} mm"
-
-        try:
-            b.step(nstep=nstep)
-            b.forward()
-        except batch.SimulationError as exc:
-            raise_batch_error(exc, case)
-        check_batch_stable(b, qpos, qvel, case)
+    levels = pressure_staircase(models, config.pressures_pa, hold_s=config.hold_s, describe=case, on_rest=at_rest)
+    for level in tqdm(
+        levels, total=len(config.pressures_pa), desc="static-ball study (mujoco)", unit="level", disable=not progress
+    ):
+        p, state = level.pressure_pa, level.state
         for k, (g, q) in enumerate(zip(grippers, queries, strict=True)):
-            sd = np.array(sensordata[k])
-            found = bool(contact_found(sd, adr0)[0])
-            force = float(net_contact_forces_n(sd, adr0)[0])
-            disp = (np.array(site_xpos[k, tip]) - rest[k]) @ R
-            avg, mx = q.surface_deformation_m(_DataView(np.array(xpos[k]), np.array(xmat[k])))
+            sd = np.array(state.sensordata[k])
+            found = bool(q.contact_found(sd)[0])
+            force = float(q.net_contact_forces_n(sd)[0])
+            disp = (np.array(state.site_xpos[k, tip]) - rest[0][k]) @ R
+            avg, mx = q.surface_deformation_m(_DataView(np.array(state.xpos[k]), np.array(state.xmat[k])))
             row = {
                 "spacing_mm": round(g.radial_spacing_m / units.MM, 6),
                 "clearance_ratio": round(g.clearance_ratio, 6),
@@ -276,8 +263,6 @@ def _run_mujoco(config: StaticBallStudyConfig, *, progress: bool) -> StudyResult
 
 
 def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | Path | None) -> StudyResult:
-    from softgrip_env.calibration.data import read_sweep
-
     t0 = time.perf_counter()
     sweeps = []
     if config.fem_sweeps_dir is not None:
@@ -288,8 +273,7 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
                 raise FileNotFoundError(f"fem_sweeps_dir={folder}: no sweep {path.name} for RS {s / units.MM:g} mm")
             sweeps.append(read_sweep(path))
     else:
-        import tempfile
-
+        # the solver needs the optional fem extra (scikit-fem, meshio): imported only when it solves
         from softgrip_env.fem.sweep import SweepConfig, run_and_write
 
         folder = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="softgrip_fem_"))
@@ -299,17 +283,19 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
             run_and_write(fem_cfg, path, progress=progress)  # resumes from its checkpoint if interrupted
             sweeps.append(read_sweep(path))
     rows = []
-    from softgrip_env.geometry import GripperGeometry
 
-    for s in sweeps:
-        cr = GripperGeometry(radial_spacing_m=s.spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm
-        cols = s.columns
-        for k, p in enumerate(s.pressure_pa):
+    for sweep in sweeps:
+        if sweep.spacing_m is None:
+            raise ValueError(f"{sweep.path}: a free sweep has no place in the static-ball study")
+        spacing_m = sweep.spacing_m
+        cr = GripperGeometry(radial_spacing_m=spacing_m).clearance_ratio  # the FEM's ball is the paper's 50 mm
+        cols = sweep.columns
+        for k, p in enumerate(sweep.pressure_pa):
             if not any(abs(p - q) < 1.0 for q in config.pressures_pa):
                 continue
-            d = s.tip_disp_m[k]
+            d = sweep.tip_disp_m[k]
             row = {
-                "spacing_mm": round(s.spacing_m / units.MM, 6),
+                "spacing_mm": round(spacing_m / units.MM, 6),
                 "clearance_ratio": round(cr, 6),
                 "pressure_kpa": round(p / units.KPA, 6),
                 "in_contact": int(cols["in_contact"][k])

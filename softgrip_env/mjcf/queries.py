@@ -9,7 +9,7 @@ finger surface points once; each query is a few numpy operations on ``MjData``.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import asdict
 
 import mujoco
 import numpy as np
@@ -17,15 +17,42 @@ import numpy as np
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.finger_models.base import Segment
+from softgrip_env.mjcf.fingers import surface_samples
 
 CONFIG_TEXT = "softgrip"
 """Name of the custom text element that carries the build configuration."""
 
+DIVERGENCE_WARNINGS: tuple[mujoco.mjtWarning, ...] = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
+)
+"""MuJoCo warnings that mean a simulation diverged (MuJoCo resets the state when it raises the first
+three; BADCTRL is a non-finite control). Every divergence check of the package uses this list."""
+
+NET_FORCE_SENSOR_WIDTH = 4
+"""``sensordata`` values of each builder contact sensor: contact count, then the net force (x, y, z)."""
+
+
+def pressure_actuator_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the fingers' pressure actuators, finger 0 first (cheaper than building :class:`GripperQueries`)."""
+    n = read_config(model)["gripper"].n_fingers
+    return np.array(
+        [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(n)]
+    )
+
+
+def sensor_adr(model: mujoco.MjModel, name: str) -> int:
+    """``sensordata`` address of sensor ``name`` in ``model``, or -1 if it has none."""
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    return int(model.sensor_adr[sid]) if sid >= 0 else -1
+
 
 def config_to_json(gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int) -> str:
     """Serialise what :class:`GripperQueries` needs to rebuild the finger layout."""
-    from dataclasses import asdict
-
     data = asdict(gripper)
     return json.dumps({"gripper": data, "finger_model": finger_model, "scene": scene, "n_segments": n_segments})
 
@@ -47,17 +74,6 @@ def read_config(model: mujoco.MjModel) -> dict:
     return cfg
 
 
-@dataclass(frozen=True)
-class _Segment:
-    """Surface points that move rigidly with one link (chain) or one rod edge."""
-
-    kind: str  # "body": rigid with body_id; "edge": frame of the edge between two vertex bodies
-    body_id: int
-    body_id_b: int
-    points_local_m: np.ndarray  # in the body frame ("body") or relative to vertex a at rest ("edge")
-    offset_a_m: np.ndarray | None = None  # vertex a's position in body a's frame ("edge")
-
-
 class GripperQueries:
     """Named, SI-valued physical queries on a gripper model (see module docstring)."""
 
@@ -73,9 +89,7 @@ class GripperQueries:
         sid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)  # noqa: E731
         self.tip_site_ids = np.array([sid(names.tip_site(i)) for i in range(nf)])
         self.root_site_ids = np.array([sid(names.root_site(i)) for i in range(nf)])
-        self.pressure_actuator_ids = np.array(
-            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.pressure_actuator(i)) for i in range(nf)]
-        )
+        self.pressure_actuator_ids = pressure_actuator_ids(model)
         self.bend_tendon_ids = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, names.bend_tendon(i)) for i in range(nf)]
         )
@@ -104,41 +118,19 @@ class GripperQueries:
             if f >= 0:
                 self.flex_finger[f] = i
         self.finger_body_ids = np.array(finger_bodies)
-        self._segments = [self._finger_segments(i) for i in range(nf)]
-        self._pack_segments()
-        self._ref_surface: np.ndarray | None = None
+        # the builder's sensors (scenes with an object): per finger, net contact force on the object
+        # (count, fx, fy, fz; world frame) and the closest-contact distance (count, dist)
+        self.contact_sensor_adrs = np.array([sensor_adr(model, names.contact_sensor(i)) for i in range(nf)])
+        self.gap_sensor_adrs = np.array([sensor_adr(model, names.gap_sensor(i)) for i in range(nf)])
+        self._segments: list[list[Segment]] | None = None  # made on the first surface query
+        self._ref_surface: list[np.ndarray] | None = None
 
     # ------------------------------------------------------------------ surface points
-    def _finger_segments(self, i: int) -> list[_Segment]:
-        from softgrip_env.mjcf.fingers import surface_samples
-
-        m = self.model
-        bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+    def _finger_segments(self, i: int) -> list[Segment]:
         samples = surface_samples(self.gripper.finger, self.n_segments)
-        segs = []
-        if self.finger_model == "chain":
-            for j, verts in enumerate(samples):
-                b = bid(names.link_body(i, j))
-                origin = self._rest_body_pos_in_finger(b, i)
-                segs.append(_Segment("body", b, -1, verts - origin))
-        else:
-            # rod points: 0 and 1 pinned to rodbase (s = -edge, 0), 2..n point bodies, n+1 on the cap
-            base = bid(names.rod_base_body(i))
-            n = self.n_segments
-            depth = self._axis_depth(i)
-            for k in range(n - 1):  # edge k spans s in [k, k+1] * edge, from point k+1 to k+2
-                a = base if k == 0 else bid(names.rod_vertex_body(i, k + 1))
-                b = bid(names.rod_vertex_body(i, k + 2))
-                a_rest = np.array([-depth, 0.0, -k * self.gripper.finger.length_m / n])
-                off = a_rest if k == 0 else np.zeros(3)
-                segs.append(_Segment("edge", a, b, samples[k] - a_rest, off))
-            cap = bid(names.rod_cap_body(i))
-            segs.append(_Segment("body", cap, -1, samples[-1] - self._rest_body_pos_in_finger(cap, i)))
-        return segs
-
-    def _axis_depth(self, i: int) -> float:
-        cap = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, names.rod_cap_body(i))
-        return -float(self._rest_body_pos_in_finger(cap, i)[0])
+        return registry.get(self.finger_model).surface_segments(
+            self.model, i, self.gripper.finger, self.n_segments, samples, self._rest_body_pos_in_finger
+        )
 
     def _rest_body_pos_in_finger(self, body_id: int, i: int) -> np.ndarray:
         """Position of a body's frame in finger ``i``'s frame at qpos0 (m)."""
@@ -150,6 +142,9 @@ class GripperQueries:
 
     def _pack_segments(self) -> None:
         """Flatten all fingers' segments into arrays, so a query is a handful of vectorised operations."""
+        if self._segments is not None:
+            return
+        self._segments = [self._finger_segments(i) for i in range(self.n_fingers)]
         edges = [(i, sg) for i, segs in enumerate(self._segments) for sg in segs if sg.kind == "edge"]
         bodies = [(i, sg) for i, segs in enumerate(self._segments) for sg in segs if sg.kind == "body"]
         order = edges + bodies  # segment slots: all edges first, then all rigid bodies
@@ -169,6 +164,7 @@ class GripperQueries:
 
     def surface_points_finger_frame_m(self, data: mujoco.MjData) -> list[np.ndarray]:
         """Each finger's surface sample points in its own finger frame, one (n, 3) array per finger (m)."""
+        self._pack_segments()
         Rf = data.xmat[self.finger_body_ids].reshape(-1, 3, 3)
         of = data.xpos[self.finger_body_ids]
         rots, origins = [], []
@@ -243,15 +239,16 @@ class GripperQueries:
         return data.act[adr].copy()
 
     # ------------------------------------------------------------------ contact
-    def _contact_finger(self, c) -> int:
-        """Finger index touching the object in contact ``c``, or -1."""
+    def finger_of_contact(self, contact) -> int:
+        """Index of the finger touching the object in ``contact`` (an ``MjData.contact`` entry), or -1
+        when it is not a finger-object contact."""
         if self.ball_geom_id < 0:
             return -1
-        g1, g2 = c.geom
+        g1, g2 = contact.geom
         if g1 == self.ball_geom_id:
-            other_geom, other_flex = g2, c.flex[1]
+            other_geom, other_flex = g2, contact.flex[1]
         elif g2 == self.ball_geom_id:
-            other_geom, other_flex = g1, c.flex[0]
+            other_geom, other_flex = g1, contact.flex[0]
         else:
             return -1
         if other_geom >= 0:
@@ -259,6 +256,47 @@ class GripperQueries:
         if other_flex >= 0:
             return int(self.flex_finger[other_flex])
         return -1
+
+    def _require_sensors(self) -> np.ndarray:
+        if (self.contact_sensor_adrs < 0).any():
+            raise ValueError(
+                f"the model has no contact sensor {names.contact_sensor(0)!r}: build a scene with a ball "
+                f"(scene={self.scene!r})"
+            )
+        return self.contact_sensor_adrs
+
+    def net_contact_forces_n(self, sensordata: np.ndarray) -> np.ndarray:
+        """Magnitude of each finger's net contact force on the object (N), normal and friction together,
+        from the builder's contact sensors; ``sensordata`` is ``(..., nsensordata)`` (one MjData's or a
+        batch's), the result ``(..., n_fingers)``. That is the force the stress surrogates were fitted on.
+
+        Raises:
+            ValueError: the scene has no object (no contact sensors).
+        """
+        sd = np.asarray(sensordata)
+        xyz = np.stack([sd[..., a + 1 : a + 4] for a in self._require_sensors()], axis=-2)
+        return np.linalg.norm(xyz, axis=-1)
+
+    def contact_found(self, sensordata: np.ndarray) -> np.ndarray:
+        """Whether each finger touches the object (its sensor's contact count > 0), ``(..., n_fingers)``."""
+        sd = np.asarray(sensordata)
+        return np.stack([sd[..., a] > 0 for a in self._require_sensors()], axis=-1)
+
+    def clearance_m(self, sensordata: np.ndarray) -> np.ndarray:
+        """Distance of each finger's closest contact with the object (m; < 0: penetration), inf where
+        none lies within the object's detection margin, ``(..., n_fingers)``.
+
+        Raises:
+            ValueError: the scene has no object (no gap sensors).
+        """
+        if (self.gap_sensor_adrs < 0).any():
+            raise ValueError(f"the model has no gap sensor {names.gap_sensor(0)!r}: build a scene with a ball")
+        sd = np.asarray(sensordata)
+        return np.stack([np.where(sd[..., a] > 0, sd[..., a + 1], np.inf) for a in self.gap_sensor_adrs], axis=-1)
+
+    def diverged(self, data: mujoco.MjData) -> list[str]:
+        """Names of the :data:`DIVERGENCE_WARNINGS` MuJoCo has raised on ``data`` (empty: none)."""
+        return [w.name for w in DIVERGENCE_WARNINGS if data.warning[w].number > 0]
 
     def contact_forces_n(self, data: mujoco.MjData) -> tuple[np.ndarray, float]:
         """Normal contact force between each finger and the object, and the deepest penetration.
@@ -272,7 +310,7 @@ class GripperQueries:
         f6 = np.zeros(6)
         for k in range(data.ncon):
             c = data.contact[k]
-            i = self._contact_finger(c)
+            i = self.finger_of_contact(c)
             if i < 0:
                 continue
             mujoco.mj_contactForce(self.model, data, k, f6)

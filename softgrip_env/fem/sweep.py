@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env._version import __version__
 from softgrip_env.fem.contact import ContactState, SphereContactLaw
 from softgrip_env.fem.outputs import StepOutputs
 from softgrip_env.fem.solver import NewtonSettings, NonConvergenceError, SolverState
@@ -582,9 +583,7 @@ def package_versions() -> dict:
     """Versions of Python and the numerical packages in use."""
     from importlib import metadata
 
-    import softgrip_env
-
-    out = {"python": platform.python_version(), "softgrip_env": softgrip_env.__version__}
+    out = {"python": platform.python_version(), "softgrip_env": __version__}
     for dist in ("numpy", "scipy", "scikit-fem", "meshio", "pypardiso", "mkl"):
         try:
             out[dist] = metadata.version(dist)

@@ -270,7 +270,7 @@ def test_lift_map_runs_use_the_maps_finger_model_and_refuse_another():
 
 def _actuation_file(tmp_path, **params) -> str:
     """The default chain fitted file with some parameters changed (and its surrogates kept)."""
-    data = json.loads((paths.fitted_dir() / "chain_v2.json").read_text())
+    data = json.loads((paths.fitted_dir() / "chain_v3.json").read_text())
     data["params"].update(params)
     path = tmp_path / "actuation.json"
     path.write_text(json.dumps(data))

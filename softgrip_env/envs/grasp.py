@@ -173,7 +173,9 @@ class GraspEnv(LiftingBallEnv):
     - `randomize_stiffness` (bool, False), `randomize_actuation` (bool, False): see above.
 
     ## Version History
-    - v0: initial version, on the FEM-calibrated fingers (`chain_v2.json`, `rod_v2.json`; 10 ms physics steps for both):
+    - v0: initial version, on the FEM-calibrated fingers (`chain_v2.json`, `rod_v2.json`, since refitted as
+      `chain_v3.json`, `rod_v3.json` to the regenerated sweeps: fitted parameters within 1 %, stress surrogates on
+      the volume-average von Mises; 10 ms physics steps for both):
       densities 50-300 kg/m^3 (they were 100-1500 kg/m^3 for the uncalibrated physical-estimate
       fingers), objects standing at the paper's plate height (they stood with their centre at
       the ball-centre depth, which with the FEM's 46 mm put the plate under the fingertips),

@@ -158,8 +158,9 @@ class LiftingBallEnv(SoftGripEnv):
 
     ## Version History
     - v0: initial version, on the FEM-calibrated fingers
-      (`chain_v2.json`, `rod_v2.json`; 10 ms physics steps for both): a
-      100 kg/m^3 foam ball by default (the paper's steel ball, which these fingers cannot lift
+      (`chain_v2.json`, `rod_v2.json`, since refitted as `chain_v3.json`, `rod_v3.json` to the regenerated sweeps:
+      fitted parameters within 1 %, stress surrogates on the volume-average von Mises; 10 ms physics steps for both):
+      a 100 kg/m^3 foam ball by default (the paper's steel ball, which these fingers cannot lift
       under gravity, with `ball_density_kg_m3=7850`), the ball 46 mm below the mounting face,
       the grip target derived from the ball's weight (it was a fixed 2 N, set for the steel ball
       and the uncalibrated physical-estimate fingers).

@@ -162,8 +162,7 @@ class StaticBallEnv(SoftGripEnv):
     - v0: initial version, on the FEM-calibrated fingers
       (`chain_v2.json`, `rod_v2.json`, since refitted as `chain_v3.json`, `rod_v3.json` to the regenerated sweeps:
       fitted parameters within 1 %, stress surrogates on the volume-average von Mises; 10 ms physics steps for both):
-      ball
-      centre 46 mm below the mounting face, grip target 0.30 N per finger (it was 1 N for the
+      ball centre 46 mm below the mounting face, grip target 0.30 N per finger (it was 1 N for the
       uncalibrated physical-estimate fingers, which pressed several times harder), stresses from
       the fitted surrogates (`stress_info`), `contact_force_net_n` in `info`.
     """

@@ -395,6 +395,8 @@ class SweepResult:
         final_u_nodes: nodal displacements at the last pressure (n_nodes, 3) (m).
         final_vm_nodes_pa: nodal von Mises stress at the last pressure (n_nodes,) (Pa).
         final_evaluation: the converged evaluation at the last pressure (contacts included).
+        git: the source commit and whether the FEM sources had uncommitted changes, taken when
+            the run started (the code that produced the numbers), or None.
     """
 
     config: SweepConfig
@@ -411,6 +413,7 @@ class SweepResult:
     final_u_nodes: np.ndarray | None = None
     final_vm_nodes_pa: np.ndarray | None = None
     final_evaluation: object = None
+    git: dict | None = None
 
     # ------------------------------------------------------------------ CSV
     def csv_rows(self) -> list[dict]:
@@ -508,7 +511,7 @@ class SweepResult:
                 ],
             },
             "versions": package_versions(),
-            "git": git_info(),
+            "git": self.git if self.git is not None else git_info(),
             "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "columns": {c: _COLUMN_DOC[c] for c in CSV_COLUMNS},
         }
@@ -765,6 +768,7 @@ def run_pressure_sweep(
     from softgrip_env.fem.solver import NewtonSolver
 
     t_start = time.perf_counter()
+    source = git_info()  # at the start: the code that runs, even if the tree changes meanwhile
     mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
     law = config.contact_law()
     model = FingerModel(
@@ -884,6 +888,7 @@ def run_pressure_sweep(
         final_u_nodes=final_u,
         final_vm_nodes_pa=final_vm,
         final_evaluation=final_ev,
+        git=source,
     )
 
 

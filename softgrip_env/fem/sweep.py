@@ -599,6 +599,18 @@ _RESULT_SOURCES = ("softgrip_env/fem", "softgrip_env/materials.py", "softgrip_en
 """The source paths that determine a sweep's numbers (checked for uncommitted changes)."""
 
 
+_SOURCE: dict | None = None
+
+
+def _source_at_first_run() -> dict:
+    """:func:`git_info` at this process's first sweep, close to when the FEM code was imported: the
+    code that runs, even if the source tree changes while a long series of sweeps goes on."""
+    global _SOURCE
+    if _SOURCE is None:
+        _SOURCE = git_info()
+    return dict(_SOURCE)
+
+
 def git_info() -> dict:
     """Commit of the source tree this package runs from, if it is a git checkout, and whether the
     sources that determine the FEM results (:data:`_RESULT_SOURCES`) differ from it."""
@@ -768,7 +780,7 @@ def run_pressure_sweep(
     from softgrip_env.fem.solver import NewtonSolver
 
     t_start = time.perf_counter()
-    source = git_info()  # at the start: the code that runs, even if the tree changes meanwhile
+    source = _source_at_first_run()
     mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
     law = config.contact_law()
     model = FingerModel(

@@ -46,8 +46,9 @@ by the tests and reported per step (``self_contact_overlap_max_mm``).
 Sparsity: each (slave face, master face) pair whose reference in-plane boxes lie within
 ``window_m`` of each other is a pseudo-element of the tangent's pattern, fixed at set-up. A point
 whose closest face is outside its slave face's window is not searched there; the window (4 mm by
-default, two rib gaps) is far more than the walls slide relative to each other (below 1 mm at
-60 kPa on the default mesh).
+default, on top of the faces' own size) is twice what the walls slide relative to each other:
+nodes that faced each other at rest have moved apart along the walls by up to 2.0 mm at 60 kPa
+(1.3 mm at 30 kPa; physical free finger, coarse mesh).
 """
 
 from __future__ import annotations

@@ -53,6 +53,17 @@ import numpy as np
 from softgrip_env.fem.mesh import FacetSet
 
 
+def _check_penalty_law(law, positive: tuple[str, ...]) -> None:
+    """The named fields of a contact law must be finite and > 0, its friction coefficient >= 0."""
+    for name in positive:
+        v = getattr(law, name)
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
+    mu = law.friction_coefficient
+    if not (np.isfinite(mu) and mu >= 0):
+        raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
+
+
 @dataclass(frozen=True)
 class SphereContactLaw:
     """Penalty Coulomb contact with a rigid sphere.
@@ -72,13 +83,7 @@ class SphereContactLaw:
     friction_coefficient: float
 
     def __post_init__(self) -> None:
-        for name in ("radius_m", "normal_penalty_pa_m", "tangential_penalty_pa_m"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
-        mu = self.friction_coefficient
-        if not (np.isfinite(mu) and mu >= 0):
-            raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
+        _check_penalty_law(self, ("radius_m", "normal_penalty_pa_m", "tangential_penalty_pa_m"))
 
 
 @dataclass(frozen=True)
@@ -105,13 +110,7 @@ class PlaneContactLaw:
             raise ValueError(f"normal={self.normal!r} is invalid: it must be a finite unit vector")
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "point_m", np.asarray(self.point_m, dtype=float).reshape(3))
-        for name in ("normal_penalty_pa_m", "tangential_penalty_pa_m"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
-        mu = self.friction_coefficient
-        if not (np.isfinite(mu) and mu >= 0):
-            raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
+        _check_penalty_law(self, ("normal_penalty_pa_m", "tangential_penalty_pa_m"))
 
 
 RigidContactLaw = SphereContactLaw | PlaneContactLaw

@@ -126,6 +126,13 @@ def test_at_a_given_pressure_a_smaller_spacing_gives_a_higher_average_ball_stres
 # ---------------------------------------------------------------------- both load cases
 LOAD_CASE_DIRS = {"paper": SWEEPS, "physical": SWEEPS / "physical"}
 ALL_FILES = ("free", "ball_rs30", "ball_rs35", "ball_rs40", "free_ball_rs30", "free_ball_rs35", "free_ball_rs40")
+SHIPPED = {
+    "paper": ALL_FILES,
+    "physical": ("free", "ball_rs30", "ball_rs35", "ball_rs40", "free_ball_rs30"),
+}
+"""The files shipped per load case (calibration/README.md lists them); the physical free ball at
+RS 35 and 40 mm is made by ``scripts/run_fem_sweep.py --shipped physical`` but not shipped."""
+SHIPPED_CASES = [(lc, name) for lc, names in SHIPPED.items() for name in names]
 
 
 def _read_case(load_case: str, name: str) -> tuple[dict, dict[str, np.ndarray]]:
@@ -137,8 +144,7 @@ def _read_case(load_case: str, name: str) -> tuple[dict, dict[str, np.ndarray]]:
     return json.loads(path.with_suffix(".json").read_text()), cols
 
 
-@pytest.mark.parametrize("load_case", list(LOAD_CASE_DIRS))
-@pytest.mark.parametrize("name", ALL_FILES)
+@pytest.mark.parametrize(("load_case", "name"), SHIPPED_CASES)
 def test_every_shipped_sweep_names_its_load_case_and_case(load_case, name):
     """Each of the seven sweeps of both load cases is shipped with the agreed columns, the
     twelve pressures, and a sidecar naming the load case, its switches and the ball mode."""
@@ -153,19 +159,23 @@ def test_every_shipped_sweep_names_its_load_case_and_case(load_case, name):
     assert meta["mesh"]["level"] == "default"
 
 
-@pytest.mark.parametrize("name", ALL_FILES)
+@pytest.mark.parametrize("name", SHIPPED["physical"])
 def test_physical_rib_walls_overlap_less_than_two_percent_of_their_thickness(name):
     """With self-contact the walls touch (from about 10 kPa) but never pass through each other:
-    the remaining penalty overlap stays below 2 % of the 1 mm wall at every pressure."""
+    the remaining penalty overlap stays below 2 % of the 1 mm wall at every pressure, and the
+    fingertips never reach the base plate under the 50 mm ball."""
     meta, cols = _read_case("physical", name)
     t_mm = meta["config"]["geometry"]["wall_thickness_m"] * 1e3
     assert cols["self_contact_overlap_max_mm"].max() > 0
     assert cols["self_contact_overlap_max_mm"].max() < 0.02 * t_mm
     assert cols["min_rib_gap_mm"].min() > -0.02 * t_mm
+    assert np.all(cols["plate_contact_force_n"] == 0.0)
 
 
-@pytest.mark.parametrize("load_case", list(LOAD_CASE_DIRS))
-@pytest.mark.parametrize("spacing", [30, 35, 40])
+@pytest.mark.parametrize(
+    ("load_case", "spacing"),
+    [(lc, int(name[-2:])) for lc, name in SHIPPED_CASES if name.startswith("free_ball")],
+)
 def test_free_ball_is_at_rest_before_contact_and_only_contact_moves_it(load_case, spacing):
     """The free ball does not move before a finger touches it (without gravity nothing acts on
     it; with gravity it rests on the plate, which carries its weight, 5.04 N, sinking it by

@@ -21,6 +21,8 @@ from pathlib import Path
 os.environ.setdefault("MKL_NUM_THREADS", "2")
 os.environ.setdefault("OMP_NUM_THREADS", "2")
 
+import numpy as np  # noqa: E402
+
 from softgrip_env import units  # noqa: E402
 from softgrip_env.fem.ball_stress import ball_loads_from_contact, solve_ball_stress  # noqa: E402
 from softgrip_env.fem.shipped import SweepSpec  # noqa: E402
@@ -68,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
                 "spacing_mm": rs,
                 "pressure_kpa": p_kpa,
                 "mesh": args.mesh,
-                "contact_force_n": float(abs(out.contact_force_n[0] ** 2 + out.contact_force_n[2] ** 2) ** 0.5),
+                "contact_force_n": float(np.linalg.norm(out.contact_force_n)),
                 "ball_rise_mm": out.ball_rise_m / units.MM,
                 "ball_vm_max_kpa": None if stress is None else stress.vm_max_pa / units.KPA,
                 "ball_vm_node_avg_kpa": None if stress is None else stress.vm_node_avg_pa / units.KPA,

@@ -33,6 +33,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "parametric studies: static-ball (36 cases), lift-map",
     ),
     "calibrate": ("softgrip_env.calibration.command", "fit ActuationParams to FEM sweep files"),
+    "rebuild": (
+        "softgrip_env.pipeline.command",
+        "regenerate the data derived from the FEM (fits, assets, task constants, result pages) where stale",
+    ),
     "fem-sweep": (
         "softgrip_env.fem.sweep_command",
         "run an FEM chamber-pressure sweep (needs the fem extra)",

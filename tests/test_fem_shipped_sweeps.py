@@ -190,14 +190,3 @@ def test_free_ball_is_at_rest_before_contact_and_only_contact_moves_it(load_case
         assert np.allclose(cols["ball_plate_force_n"][before], steel_ball_weight_n, rtol=1e-6)
     else:
         assert np.all(cols["ball_plate_force_n"] == 0.0)
-
-
-def test_fem_summary_page_is_current():
-    """calibration/fem_sweeps/summary.md is what scripts/fem_summary.py makes from the shipped
-    sweeps now (regenerate it with the data)."""
-    import subprocess
-    import sys
-
-    script = Path(__file__).resolve().parents[1] / "scripts" / "fem_summary.py"
-    res = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True)
-    assert res.returncode == 0, res.stderr

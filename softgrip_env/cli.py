@@ -25,8 +25,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "render": ("softgrip_env.commands.render", "render the fingers closing on the ball to an MP4"),
     "lift": (
+        "softgrip_env.experiments.paper_lift_command",
+        "the paper's lifting-ball case: ball free on the plate, mount fixed, MuJoCo beside the FEM (video, report)",
+    ),
+    "pick-up": (
         "softgrip_env.experiments.lift_command",
-        "the scripted lifting-ball reproduction (video, plots, report)",
+        "a pick-up demonstration: close on the ball and raise the mount (video, plots, report)",
     ),
     "study": (
         "softgrip_env.experiments.study_command",

@@ -25,11 +25,11 @@ FEM_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
 """First pressure with contact in the shipped FEM ball sweeps (kPa), at RS 30 / 35 / 40 mm."""
 
 
-def test_softgrip_lift_lifts_in_the_papers_load_case_and_not_with_gravity(tmp_path, capsys):
+def test_softgrip_pick_up_lifts_in_the_papers_load_case_and_not_with_gravity(tmp_path, capsys):
     """20 kPa, RS 30 mm: without gravity (the paper's static case) the ball rides the 30 mm lift (within
     1 mm: the grip's slip); with gravity the grip's friction capacity is below the steel ball's weight
     and the ball stays down."""
-    assert main(["lift", "--no-video", "--out", str(tmp_path)]) == 0
+    assert main(["pick-up", "--no-video", "--out", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "lift.json").read_text())
     assert summary["lifted"] and summary["ball_lift_mm"] == pytest.approx(30.0, abs=1.0)
     gravity = summary["with_gravity"]

@@ -128,11 +128,11 @@ LOAD_CASE_DIRS = {"paper": SWEEPS, "physical": SWEEPS / "physical"}
 ALL_FILES = ("free", "ball_rs30", "ball_rs35", "ball_rs40", "free_ball_rs30", "free_ball_rs35", "free_ball_rs40")
 SHIPPED = {
     "paper": ALL_FILES,
-    "physical": ("free", "ball_rs30", "ball_rs35", "free_ball_rs30"),
+    "physical": ("free", "ball_rs30", "ball_rs35", "free_ball_rs30", "free_ball_rs35"),
 }
 """The files shipped per load case (calibration/README.md lists them); the physical static ball at
-RS 40 mm and free ball at RS 35 and 40 mm are made by ``scripts/run_fem_sweep.py --shipped
-physical`` but not shipped (see calibration/README.md)."""
+RS 40 mm and free ball at RS 40 mm are made by ``scripts/run_fem_sweep.py --shipped physical`` but
+not shipped (see calibration/README.md)."""
 SHIPPED_CASES = [(lc, name) for lc, names in SHIPPED.items() for name in names]
 
 

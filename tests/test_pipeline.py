@@ -23,7 +23,6 @@ ROOT = source_root()
 # Sweeps that are not shipped yet (they are reported as missing, and nothing downstream uses them).
 NOT_SHIPPED = {
     "calibration/fem_sweeps/physical/ball_rs40.csv",
-    "calibration/fem_sweeps/physical/free_ball_rs35.csv",
     "calibration/fem_sweeps/physical/free_ball_rs40.csv",
 }
 

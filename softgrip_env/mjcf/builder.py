@@ -10,6 +10,9 @@ Scenes
 ``lifting_ball``
     The ball is free on the base plate, and the mounting plate rides a vertical slide driven by
     the position actuator ``mount_lift`` (ctrl: height above the start, m).
+``free_ball``
+    The paper's lifting-ball case as its FEM ran it: the ball is free on the base plate and the
+    mounting plate is fixed (no joint, no servo), so only the fingers can move the ball.
 
 Every element is named (see :mod:`softgrip_env.mjcf.names`). The world frame and finger
 frames are those of :mod:`softgrip_env.geometry.gripper`.
@@ -30,7 +33,7 @@ from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.fingertip_pad import FingertipPad, add_fingertip_pads
 from softgrip_env.mjcf.queries import CONFIG_TEXT, config_to_json
 
-SCENES = ("free", "static_ball", "lifting_ball")
+SCENES = ("free", "static_ball", "lifting_ball", "free_ball")
 
 DEFAULT_TIMESTEP_S: dict[str, float] = {name: registry.get(name).default_timestep_s for name in registry.names()}
 """Physics timestep of each finger model (s), from the models
@@ -40,6 +43,14 @@ OBJECT_CONTYPE = 1
 OBJECT_CONAFFINITY = 3  # touches plates (bit 1) and fingers (bit 2)
 PLATE_CONTYPE = 1
 PLATE_CONAFFINITY = 3
+
+STIFF_PLATE_SOLIMP = (0.995, 0.995, 0.001, 0.5, 2.0)
+"""``solimp`` of the base plate in the ``free_ball`` scene (it takes precedence over the other geom's
+by ``priority``). MuJoCo's soft contact lets a body at rest sink until ``(1 - d) g = d k x``, with
+``d`` the impedance and ``k`` the reference stiffness, about 1 / timeconst^2 at the finger models'
+0.02 s (the smallest ``refsafe`` allows at a 10 ms step): the default impedance (0.9-0.95) sinks
+the resting steel ball 0.37 mm into the plate, more than the fingers lift it in the paper's case;
+d = 0.995 gives 0.020 mm (measured, chain and rod). The task scenes keep the default."""
 
 MOUNT_KP_N_M = 3000.0
 """Stiffness of the mount's position servo (N/m)."""
@@ -138,9 +149,10 @@ def build_spec(
             material="plate",
             contype=PLATE_CONTYPE,
             conaffinity=PLATE_CONAFFINITY,
+            **({"solimp": list(STIFF_PLATE_SOLIMP), "priority": 1} if scene == "free_ball" else {}),
         )
         ball = world.add_body(name=names.BALL, pos=gripper.ball_center_m)
-        if scene == "lifting_ball":
+        if scene in ("lifting_ball", "free_ball"):
             ball.add_freejoint(name=names.BALL_FREEJOINT)
         ball.add_geom(
             name=names.BALL_GEOM,

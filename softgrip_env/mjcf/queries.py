@@ -95,6 +95,7 @@ class GripperQueries:
         )
         self.ball_body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.BALL)
         self.ball_geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.BALL_GEOM)
+        self.base_plate_geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.BASE_PLATE)
         self.mount_body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.MOUNT)
         self.mount_lift_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.MOUNT_LIFT)
         self.mount_slide_qpos = (
@@ -265,6 +266,16 @@ class GripperQueries:
             )
         return self.contact_sensor_adrs
 
+    def net_contact_force_vectors_n(self, sensordata: np.ndarray) -> np.ndarray:
+        """Each finger's net contact force on the object, world frame (N), ``(..., n_fingers, 3)``, from
+        the builder's contact sensors (``z`` up: positive where the finger bears the object up).
+
+        Raises:
+            ValueError: the scene has no object (no contact sensors).
+        """
+        sd = np.asarray(sensordata)
+        return np.stack([sd[..., a + 1 : a + 4] for a in self._require_sensors()], axis=-2)
+
     def net_contact_forces_n(self, sensordata: np.ndarray) -> np.ndarray:
         """Magnitude of each finger's net contact force on the object (N), normal and friction together,
         from the builder's contact sensors; ``sensordata`` is ``(..., nsensordata)`` (one MjData's or a
@@ -273,9 +284,7 @@ class GripperQueries:
         Raises:
             ValueError: the scene has no object (no contact sensors).
         """
-        sd = np.asarray(sensordata)
-        xyz = np.stack([sd[..., a + 1 : a + 4] for a in self._require_sensors()], axis=-2)
-        return np.linalg.norm(xyz, axis=-1)
+        return np.linalg.norm(self.net_contact_force_vectors_n(sensordata), axis=-1)
 
     def contact_found(self, sensordata: np.ndarray) -> np.ndarray:
         """Whether each finger touches the object (its sensor's contact count > 0), ``(..., n_fingers)``."""
@@ -317,6 +326,18 @@ class GripperQueries:
             forces[i] += f6[0]
             pen = max(pen, -float(c.dist))
         return forces, pen
+
+    def object_plate_force_n(self, data: mujoco.MjData) -> float:
+        """Normal contact force between the object and the base plate (N); 0 when they do not touch."""
+        total = 0.0
+        f6 = np.zeros(6)
+        pair = {self.ball_geom_id, self.base_plate_geom_id}
+        for k in range(data.ncon):
+            c = data.contact[k]
+            if {int(c.geom1), int(c.geom2)} == pair:
+                mujoco.mj_contactForce(self.model, data, k, f6)
+                total += float(f6[0])
+        return total
 
     def object_height_above_plate_m(self, data: mujoco.MjData) -> float:
         """Height of the object's lowest point above the base plate's upper face (m)."""

@@ -1,0 +1,195 @@
+"""The files of the paper's lifting-ball case (:mod:`softgrip_env.experiments.free_ball`), written atomically.
+
+:func:`write_paper_lift_outputs` writes ``lift.json`` (per load case, the MuJoCo run's summary
+beside the FEM sweep's numbers), ``lift_timeseries.csv`` (both MuJoCo runs), ``lift_plots.png``
+(pressure, contact force and the ball's rise over time, the FEM's static values as dashed
+lines), ``lift.mp4`` and ``lift.gif`` (the run without gravity, two cameras), ``report.md`` and
+``manifest.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from softgrip_env import units
+from softgrip_env.experiments.free_ball import PaperLiftComparison
+from softgrip_env.experiments.manifest import write_manifest
+from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
+from softgrip_env.render import write_video
+
+CASE_LABELS = {"no_gravity": "no gravity (the paper's static analysis)", "gravity": "with gravity"}
+
+REPORT_ROWS = (
+    ("ball_rise_mm", "ball rise (mm, up positive)"),
+    ("ball_avg_displacement_mm", "ball average displacement (mm), the paper's measure"),
+    ("ball_plate_force_n", "base plate's force on the ball (N)"),
+    ("lifted", "lifted (the plate carries none of the ball)"),
+    ("finger_max_deformation_mm", "finger maximum deformation (mm)"),
+    ("contact_force_per_finger_n", "contact normal force per finger (N)"),
+    ("finger_vm_max_kpa", "finger von Mises, max (kPa)"),
+    ("finger_vm_avg_kpa", "finger von Mises, average (kPa)"),
+)
+
+
+def _timeseries_csv(cmp: PaperLiftComparison) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(
+        [
+            "load_case",
+            "time_s",
+            "pressure_cmd_kpa",
+            "pressure0_kpa",
+            "pressure1_kpa",
+            "pressure2_kpa",
+            "contact_force0_n",
+            "contact_force1_n",
+            "contact_force2_n",
+            "ball_dx_mm",
+            "ball_dy_mm",
+            "ball_dz_mm",
+            "ball_plate_force_n",
+            "finger_max_deformation_mm",
+        ]
+    )
+    for case, res in cmp.runs.items():
+        for k in range(len(res.time_s)):
+            w.writerow(
+                [
+                    case,
+                    f"{res.time_s[k]:.4f}",
+                    f"{res.pressure_cmd_pa[k] / units.KPA:.4f}",
+                    *(f"{v / units.KPA:.4f}" for v in res.pressure_pa[k]),
+                    *(f"{v:.5f}" for v in res.contact_force_n[k]),
+                    *(f"{v / units.MM:.6f}" for v in res.ball_disp_m[k]),
+                    f"{res.ball_plate_force_n[k]:.5f}",
+                    f"{res.finger_max_deformation_m[k] / units.MM:.4f}",
+                ]
+            )
+    return buf.getvalue()
+
+
+def plot_paper_lift(cmp: PaperLiftComparison, path: Path) -> Path:
+    """Pressure, contact force and ball rise against time, both load cases, FEM values dashed."""
+    # matplotlib is the optional plot extra: imported only when a plot is drawn
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
+    base = next(iter(cmp.runs.values()))
+    axes[0].plot(base.time_s, base.pressure_cmd_pa / units.KPA, "k--", label="command")
+    for i in range(base.pressure_pa.shape[1]):
+        axes[0].plot(base.time_s, base.pressure_pa[:, i] / units.KPA, label=f"finger {i}")
+    axes[0].set_ylabel("chamber pressure (kPa)")
+    for (case, res), color in zip(cmp.runs.items(), ("tab:blue", "tab:orange"), strict=False):
+        fem = cmp.fem[case]
+        label = CASE_LABELS[case]
+        axes[1].plot(res.time_s, res.contact_force_n.mean(axis=1), color=color, label=f"MuJoCo, {label}")
+        axes[2].plot(res.time_s, res.ball_disp_m[:, 2] / units.MM, color=color, label=f"MuJoCo, {label}")
+        if fem.get("available"):
+            axes[1].axhline(fem["contact_force_per_finger_n"], color=color, ls="--", lw=1, label=f"FEM, {label}")
+            axes[2].axhline(fem["ball_rise_mm"], color=color, ls="--", lw=1, label=f"FEM, {label}")
+    axes[1].set_ylabel("contact force per finger (N)")
+    axes[2].set_ylabel("ball rise (mm)")
+    axes[2].set_xlabel("time from the start of the pressure ramp (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    c = base.config
+    fig.suptitle(
+        f"Lifting-ball case, mount fixed: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, "
+        f"{c.finger_model} finger"
+    )
+    fig.tight_layout()
+    atomic_save_png(fig, path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def report_markdown(cmp: PaperLiftComparison, files: list[str]) -> str:
+    """The side-by-side report."""
+    c = next(iter(cmp.runs.values())).config
+    lines = [
+        "# The paper's lifting-ball case",
+        "",
+        f"Jo & Ngu (2024), lifting-ball case: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm. "
+        "The ball is free on the base plate and the mount is fixed: only the fingers can move the ball. The "
+        "paper reports that at 20 kPa and RS 30 mm the ball is lifted, with its average displacement, the "
+        "fingers' maximum deformation and the finger's von Mises stresses.",
+        "",
+        f"MuJoCo: the {c.finger_model} finger (fitted to the FEM's paper load case), the ball seated on the plate "
+        f"first, the pressure ramped over {c.ramp_s:g} s and held for {c.hold_s:g} s. FEM: the shipped free-ball "
+        "sweep of the matching load case (the paper's without gravity; the physical one, with gravity, the rib "
+        "walls' self-contact and the base plate, with gravity). MuJoCo's stresses come from the FEM-fitted "
+        "surrogates.",
+        "",
+    ]
+    header = "| quantity | " + " | ".join(f"MuJoCo, {CASE_LABELS[k]} | FEM, {CASE_LABELS[k]}" for k in cmp.runs) + " |"
+    lines += [header, "| --- |" + " --- | --- |" * len(cmp.runs)]
+    for key, label in REPORT_ROWS:
+        cells = []
+        for case in cmp.runs:
+            cells += [_cell(cmp.runs[case].summary.get(key)), _cell(cmp.fem[case].get(key))]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("")
+    for case in cmp.runs:
+        s, fem = cmp.runs[case].summary, cmp.fem[case]
+        src = fem["source"] if fem.get("available") else fem.get("reason", "")
+        lines.append(
+            f"- {CASE_LABELS[case]}: {src}; MuJoCo ball seated {abs(s['seated_sink_mm']):.3f} mm into the plate "
+            f"before the ramp, ball speed at the end {s['ball_speed_at_end_mm_s']:.2g} mm/s."
+        )
+    lines += ["", "![time series](lift_plots.png)", ""]
+    if "lift.gif" in files:
+        lines += ["![run without gravity](lift.gif)", ""]
+    return "\n".join(lines) + "\n"
+
+
+def write_paper_lift_outputs(cmp: PaperLiftComparison, out_dir: str | Path) -> list[Path]:
+    """Write the comparison's files into ``out_dir`` atomically; returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    base = next(iter(cmp.runs.values()))
+    doc = {
+        "case": "the paper's lifting-ball case: ball free on the base plate, mount fixed",
+        "pressure_kpa": base.config.pressure_pa / units.KPA,
+        "spacing_mm": base.config.spacing_m / units.MM,
+        "finger_model": base.config.finger_model,
+        "load_cases": cmp.table(),
+    }
+    written = [
+        atomic_write_json(out / "lift.json", doc),
+        atomic_write_text(out / "lift_timeseries.csv", _timeseries_csv(cmp)),
+    ]
+    try:
+        written.append(plot_paper_lift(cmp, out / "lift_plots.png"))
+    except ImportError as exc:
+        raise RuntimeError("the lift plots need matplotlib: pip install 'softgrip-env[plot]'") from exc
+    filmed = [r for r in cmp.runs.values() if r.frames]
+    if filmed:
+        frames = np.stack(filmed[0].frames)
+        fps = filmed[0].config.sample_hz
+        written.append(write_video(frames, out / "lift.mp4", fps))
+        written.append(write_video(frames[:, ::2, ::2], out / "lift.gif", fps))
+    names_ = [p.name for p in written] + ["report.md", "manifest.json"]
+    written.append(atomic_write_text(out / "report.md", report_markdown(cmp, names_)))
+    wall = sum(r.wall_time_s for r in cmp.runs.values())
+    written.append(write_manifest(out, "paper_lift", base.config, wall, names_))
+    return written

@@ -1,0 +1,48 @@
+"""``softgrip lift``: the paper's lifting-ball case (ball free on the plate, mount fixed), MuJoCo beside the FEM.
+
+Runs the case without gravity (the paper's static analysis, filmed) and with gravity, each
+beside the shipped FEM free-ball sweep of the matching load case, and writes ``lift.json``,
+``lift_timeseries.csv``, ``lift_plots.png``, ``lift.mp4``/``lift.gif``, ``report.md`` and
+``manifest.json`` (:mod:`softgrip_env.experiments.free_ball_outputs`). The mount-raising run is
+``softgrip pick-up``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from softgrip_env import units
+from softgrip_env.experiments.free_ball import FreeBallConfig, reproduce_paper_lift
+from softgrip_env.experiments.free_ball_outputs import CASE_LABELS, write_paper_lift_outputs
+from softgrip_env.mjcf.finger_models import registry
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--pressure-kpa", type=float, default=20.0, help="chamber pressure (kPa; the paper's 20)")
+    parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm; the paper's 30)")
+    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
+    parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
+    parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
+    parser.add_argument("--out", type=Path, default=Path("outputs/lift"), help="output folder")
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    cfg = FreeBallConfig(
+        pressure_pa=args.pressure_kpa * units.KPA,
+        spacing_m=args.spacing_mm * units.MM,
+        finger_model=args.finger_model,
+        actuation_file=args.actuation_file,
+        render=not args.no_video,
+    )
+    cmp = reproduce_paper_lift(cfg)
+    for p in write_paper_lift_outputs(cmp, args.out):
+        print(p)
+    for case, row in cmp.table().items():
+        m, f = row["mujoco"], row["fem"]
+        if f.get("available"):
+            fem_text = f"FEM rise {f['ball_rise_mm']:.4f} mm, lifted={f['lifted']}"
+        else:
+            fem_text = f"FEM: {f['reason']}"
+        print(f"{CASE_LABELS[case]}: MuJoCo rise {m['ball_rise_mm']:.4f} mm, lifted={m['lifted']}; {fem_text}")
+    return 0

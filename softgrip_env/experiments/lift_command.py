@@ -8,14 +8,29 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
-from softgrip_env.experiments.lift_outputs import write_lift_outputs
+from softgrip_env.cli_args import check_flag, number, spacing_range_m
+from softgrip_env.experiments.common import max_pressure_pa
+from softgrip_env.experiments.lift_outputs import LIFT_FILES, write_lift_outputs
 from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce
+from softgrip_env.io_utils import OutputFolder
+from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 from softgrip_env.mjcf.finger_models import registry
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--pressure-kpa", type=float, default=20.0, help="chamber pressure (kPa)")
-    parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm)")
+    lo_m, hi_m = spacing_range_m()
+    parser.add_argument(
+        "--pressure-kpa",
+        type=number(0.0, MAX_PRESSURE_LIMIT_PA / units.KPA, "kPa"),
+        default=20.0,
+        help="chamber pressure (kPa), up to the actuation's max_pressure_pa",
+    )
+    parser.add_argument(
+        "--spacing-mm",
+        type=number(lo_m / units.MM, hi_m / units.MM, "mm", lo_open=True),
+        default=30.0,
+        help="radial spacing RS (mm)",
+    )
     parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
@@ -23,7 +38,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("outputs/lift"), help="output folder")
 
 
+def check_pressure_flag(flag: str, pressure_kpa: float, actuation_file: str | None, finger_model: str) -> None:
+    """Refuse a pressure above the ``max_pressure_pa`` of the actuation a run builds (message in kPa)."""
+    limit_kpa = max_pressure_pa(actuation_file, finger_model) / units.KPA
+    source = actuation_file or f"the {finger_model} model's default actuation"
+    check_flag(flag, pressure_kpa, 0.0, limit_kpa, "kPa", why=f"max_pressure_pa of {source}")
+
+
 def run_from_args(args: argparse.Namespace) -> int:
+    check_pressure_flag("--pressure-kpa", args.pressure_kpa, args.actuation_file, args.finger_model)
     cfg = LiftConfig(
         pressure_pa=args.pressure_kpa * units.KPA,
         spacing_m=args.spacing_mm * units.MM,
@@ -31,9 +54,11 @@ def run_from_args(args: argparse.Namespace) -> int:
         actuation_file=args.actuation_file,
         render=not args.no_video,
     )
-    paper, with_gravity = reproduce(cfg, render_gravity=args.gravity_video)
-    for p in write_lift_outputs(paper, args.out, with_gravity):
-        print(p)
+    with OutputFolder(args.out, LIFT_FILES, command="softgrip lift") as stage:
+        paper, with_gravity = reproduce(cfg, render_gravity=args.gravity_video)
+        names = [p.name for p in write_lift_outputs(paper, stage, with_gravity)]
+    for name in names:
+        print(Path(args.out) / name)
     s, g = paper.summary, with_gravity.summary
     print(
         f"paper load case (no gravity): lifted={s['lifted']}, ball lift {s['ball_lift_mm']:.1f} mm, contact force "

@@ -21,6 +21,18 @@ from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 from softgrip_env.render import write_video
 
+LIFT_FILES = (
+    "lift.json",
+    "lift_timeseries.csv",
+    "lift.mp4",
+    "lift.gif",
+    "lift_with_gravity.mp4",
+    "lift_plots.png",
+    "report.md",
+    "manifest.json",
+)
+"""Every file a lifting-ball run may write (the videos only when rendered): its output set."""
+
 
 def _timeseries_csv(res: LiftResult) -> str:
     buf = io.StringIO()

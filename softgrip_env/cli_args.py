@@ -15,7 +15,19 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["ball_depth_range_m", "check_flag", "integer", "number", "range_text", "spacing_range_m"]
+ELASTOMER_YOUNG_MODULUS_RANGE_PA = (1e4, 1e8)
+"""Young's moduli a fingertip wall may have (Pa): 10 kPa (the softest gels) to 100 MPa (hard
+polyurethane); a modulus typed in Pa for MPa lands far above it."""
+
+__all__ = [
+    "ELASTOMER_YOUNG_MODULUS_RANGE_PA",
+    "ball_depth_range_m",
+    "check_flag",
+    "integer",
+    "number",
+    "range_text",
+    "spacing_range_m",
+]
 
 
 def range_text(lo: float, hi: float, unit: str, *, lo_open: bool = False, hi_open: bool = False) -> str:

@@ -121,7 +121,7 @@ def check_writable_dir(path: str | os.PathLike, flag: str = "--out") -> Path:
     """
     target = Path(path).absolute()
     if target.exists() and not target.is_dir():
-        raise NotADirectoryError(errno.ENOTDIR, f"{flag} names a file, not a folder", str(target))
+        raise NotADirectoryError(errno.ENOTDIR, f"{flag} needs a folder here, but this is a file", str(target))
     probe_dir = target
     while not probe_dir.exists():
         probe_dir = probe_dir.parent
@@ -355,11 +355,13 @@ class OutputFiles:
         folder: where the files go (path).
         key: the stage's name (the set's main file name, e.g. ``free.csv``).
         flag: the option that named the folder or file, for messages.
+        last: names of files moved in after all others (the file whose presence says the set is there).
     """
 
-    def __init__(self, folder: str | os.PathLike, key: str, *, flag: str = "--out"):
+    def __init__(self, folder: str | os.PathLike, key: str, *, flag: str = "--out", last: Iterable[str] = ()):
         self.folder = Path(folder).absolute()
         self.key = key
+        self.last = tuple(last)
         self.flag = flag
         self.stage: Path | None = None
         self._lock_fd: int | None = None
@@ -370,7 +372,7 @@ class OutputFiles:
         self.folder.mkdir(parents=True, exist_ok=True)
         for stale in _stale_stages(self.folder, self.key):
             if (stale / _COMPLETE).exists():
-                _move_files(stale, self.folder)
+                _move_files(stale, self.folder, self.last)
             shutil.rmtree(stale, ignore_errors=True)
         self.stage = Path(tempfile.mkdtemp(prefix=f".{self.key}{STAGE_TAG}", dir=self.folder))
         self._lock_fd = _lock(self.stage)
@@ -380,7 +382,7 @@ class OutputFiles:
         """Move the staged files over their targets; returns the targets."""
         assert self.stage is not None, "commit() before prepare()"
         atomic_write_bytes(self.stage / _COMPLETE, b"")
-        moved = _move_files(self.stage, self.folder)
+        moved = _move_files(self.stage, self.folder, self.last)
         shutil.rmtree(self.stage)
         self._release()
         return moved
@@ -407,10 +409,13 @@ class OutputFiles:
             self.abort()
 
 
-def _move_files(stage: Path, folder: Path) -> list[Path]:
-    """Move every file under ``stage`` (but the marker) to the same relative path under ``folder``."""
+def _move_files(stage: Path, folder: Path, last: tuple[str, ...] = ()) -> list[Path]:
+    """Move every file under ``stage`` (but the marker) to the same relative path under ``folder``,
+    the top-level files named in ``last`` at the end."""
     moved = []
-    for src in sorted(p for p in stage.rglob("*") if p.is_file() and p.name != _COMPLETE):
+    files = sorted(p for p in stage.rglob("*") if p.is_file() and p.name != _COMPLETE)
+    files.sort(key=lambda p: p.parent == stage and p.name in last)  # stable: name order otherwise
+    for src in files:
         dst = folder / src.relative_to(stage)
         dst.parent.mkdir(parents=True, exist_ok=True)
         os.replace(src, dst)

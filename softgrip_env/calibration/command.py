@@ -6,14 +6,16 @@
 The fitted file holds the parameters (SI), the residual at every pressure of every sweep, the
 fit time, the sweep files' SHA-256 and the package version, and the stress surrogates fitted on
 the sweeps that carry stresses; a PNG of sweep vs MuJoCo curves is written beside it. An
-existing fitted file is never overwritten: a new fit is a new file.
+existing fitted file is never overwritten: a new fit is a new file. The JSON and the PNG are one
+output set (:class:`~softgrip_env.io_utils.OutputFiles`): staged beside the target and put in
+place at the end, the JSON last, so a killed fit leaves no fitted file.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -24,7 +26,7 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
 from softgrip_env.calibration.fit import FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
-from softgrip_env.io_utils import atomic_save_png, atomic_write_json
+from softgrip_env.io_utils import OutputFiles, atomic_save_png, atomic_write_json, check_writable_file
 from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.provenance import provenance
@@ -162,31 +164,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run_from_args(args: argparse.Namespace) -> int:
+def _fields(text: str) -> tuple[str, ...]:
+    """The ``--fields`` list, each an ActuationParams field."""
+    names = tuple(f.strip() for f in text.split(",") if f.strip())
+    valid = [f.name for f in dataclasses.fields(ActuationParams)]
+    unknown = [n for n in names if n not in valid]
+    if unknown:
+        raise ValueError(f"--fields={text!r} is invalid: {unknown} are not ActuationParams fields; valid: {valid}")
+    return names
 
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """Fit and write; bad input raises ``ValueError`` (status 2), I/O failures ``OSError`` (status 1)."""
     out = args.out if args.out is not None else paths.fitted_dir() / f"{args.finger_model}_fit.json"
     if out.exists():
-        print(
-            f"error: {out} exists; fitted files never change, write the new fit to a new file (--out)", file=sys.stderr
-        )
-        return 2
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        print("error: the fit plot needs matplotlib: pip install 'softgrip-env[plot]'", file=sys.stderr)
-        return 2
+        raise ValueError(f"--out={out} exists; fitted files never change, write the new fit to a new file")
+    out = check_writable_file(out, "--out")
+    fields = _fields(args.fields)
+    # matplotlib is the optional plot extra: a missing one is reported by the CLI before the fit starts
+    import matplotlib  # noqa: F401
+
     try:
         sweeps = [read_sweep(p) for p in args.sweep]
     except SweepFormatError as exc:
-        print(f"error: {exc}; no fitted file was written", file=sys.stderr)
-        return 2
+        raise ValueError(f"{exc}; no fitted file was written") from exc
     initial = load_actuation_file(args.initial) if args.initial else ActuationParams(finger_model=args.finger_model)
-    cfg = FitConfig(finger_model=args.finger_model, fit_fields=tuple(f.strip() for f in args.fields.split(",") if f))
+    cfg = FitConfig(finger_model=args.finger_model, fit_fields=fields)
     t0 = time.perf_counter()
-    result = fit_actuation(sweeps, initial.replace(source=f"fitted: {out.name}"), cfg)
-    doc = fitted_document(sweeps, result, cfg)
-    plot_fit(sweeps, result, out.with_suffix(".png"), args.finger_model)
-    atomic_write_json(out, doc)
+    with OutputFiles(out.parent, out.name, last=(out.name,)) as stage:
+        result = fit_actuation(sweeps, initial.replace(source=f"fitted: {out.name}"), cfg)
+        doc = fitted_document(sweeps, result, cfg)
+        plot_fit(sweeps, result, stage / out.with_suffix(".png").name, args.finger_model)
+        atomic_write_json(stage / out.name, doc)
     print(
         json.dumps(
             {

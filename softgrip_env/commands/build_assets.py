@@ -17,7 +17,7 @@ import trimesh
 from softgrip_env import paths
 from softgrip_env._version import __version__
 from softgrip_env.geometry.finger import FingerGeometry, export_meshes
-from softgrip_env.io_utils import atomic_write_bytes, atomic_write_text
+from softgrip_env.io_utils import OutputFiles, atomic_write_bytes, atomic_write_text
 from softgrip_env.mjcf.actuation import FINGER_MODELS
 from softgrip_env.mjcf.builder import SCENES, build_spec
 
@@ -59,7 +59,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    paths_written = write_assets(args.out)
-    for p in paths_written:
-        print(p)
+    """Stage every file, then put them in place together (the folder keeps its README, LICENSE, ...)."""
+    out = Path(args.out) if args.out is not None else paths.assets_dir() / "softgrip"
+    with OutputFiles(out, "build-assets") as stage:
+        names = [p.relative_to(stage) for p in write_assets(stage)]
+    for name in names:
+        print(out / name)
     return 0

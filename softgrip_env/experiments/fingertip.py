@@ -15,7 +15,6 @@ import csv
 import dataclasses
 import io
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -27,8 +26,9 @@ from softgrip_env.analytical.fluid_finger import (
     ForceBalance,
     solve_load_sweep,
 )
+from softgrip_env.cli_args import ELASTOMER_YOUNG_MODULUS_RANGE_PA, integer, number
 from softgrip_env.experiments.manifest import write_manifest
-from softgrip_env.io_utils import atomic_save_png, atomic_write_text
+from softgrip_env.io_utils import OutputFolder, atomic_save_png, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 PAPER_INITIAL_PRESSURES_PA = (0.0, 0.005 * MPA, 0.01 * MPA, 0.02 * MPA)
@@ -54,6 +54,10 @@ FIGURE_NAMES = {
     "wall_stress": "fig7_wall_stress.png",
 }
 MANIFEST_NAME = "manifest.json"
+OUTPUT_FILES = (CSV_NAME, *FIGURE_NAMES.values(), MANIFEST_NAME)
+"""The output set of ``softgrip fingertip``."""
+MAX_LOAD_N_PER_MM = 5.0
+"""Largest ``--max-load-n-per-mm`` (N/mm): ten times the paper's range, 150 N on the 30 mm finger."""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -266,17 +270,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--coarse", action="store_true", help="six loads only (quick check)")
     parser.add_argument(
         "--young-modulus-mpa",
-        type=float,
+        type=number(ELASTOMER_YOUNG_MODULUS_RANGE_PA[0] / MPA, ELASTOMER_YOUNG_MODULUS_RANGE_PA[1] / MPA, "MPa"),
         default=finger.young_modulus_pa / MPA,
         help="wall Young's modulus in MPa (default: %(default)g)",
     )
     parser.add_argument(
         "--max-load-n-per-mm",
-        type=float,
+        type=number(0.0, MAX_LOAD_N_PER_MM, "N/mm", lo_open=True),
         default=DEFAULT_MAX_LOAD_N_PER_M * MM,
         help="largest normal load in N per mm of finger length (default: %(default)g)",
     )
-    parser.add_argument("--n-loads", type=int, default=None, help="number of loads (default: 51, 6 with --coarse)")
+    parser.add_argument(
+        "--n-loads", type=integer(2, 1001), default=None, help="number of loads (default: 51, 6 with --coarse)"
+    )
     parser.add_argument(
         "--force-balance",
         choices=[b.value for b in ForceBalance],
@@ -296,20 +302,20 @@ def run_from_args(args: argparse.Namespace) -> int:
         Process exit status: 0 on success, 2 for invalid options or a failed solve.
     """
     base = FingertipStudyConfig.coarse() if args.coarse else FingertipStudyConfig()
-    try:
-        config = dataclasses.replace(
-            base,
-            finger=dataclasses.replace(base.finger, young_modulus_pa=args.young_modulus_mpa * MPA),
-            max_load_n_per_m=args.max_load_n_per_mm / MM,
-            n_loads=base.n_loads if args.n_loads is None else args.n_loads,
-            force_balance=ForceBalance(args.force_balance),
-        )
-        study = run_fingertip_study(config)
-    except (ValueError, FluidFingerSolveError) as exc:
-        print(f"softgrip fingertip: {exc}", file=sys.stderr)
-        return 2
-    paths = write_fingertip_outputs(study, args.out, plots=not args.no_plots)
+    config = dataclasses.replace(
+        base,
+        finger=dataclasses.replace(base.finger, young_modulus_pa=args.young_modulus_mpa * MPA),
+        max_load_n_per_m=args.max_load_n_per_mm / MM,
+        n_loads=base.n_loads if args.n_loads is None else args.n_loads,
+        force_balance=ForceBalance(args.force_balance),
+    )
+    with OutputFolder(args.out, OUTPUT_FILES, command="softgrip fingertip") as stage:
+        try:
+            study = run_fingertip_study(config)
+        except FluidFingerSolveError as exc:
+            raise ValueError(f"the fingertip model has no solution for these options: {exc}") from exc
+        paths = write_fingertip_outputs(study, stage, plots=not args.no_plots)
     print(f"fingertip study: {study.loads_n_per_m.size} loads x {study.initial_pressures_pa.size} pressures")
     for path in paths.values():
-        print(f"  wrote {path}")
+        print(f"  wrote {Path(args.out) / path.name}")
     return 0

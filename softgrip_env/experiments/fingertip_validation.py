@@ -16,7 +16,6 @@ import csv
 import dataclasses
 import io
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -36,7 +35,7 @@ from softgrip_env.fem.plane_strain_fingertip import (
     solve_fingertip_fem,
     yeoh_with_plane_strain_modulus,
 )
-from softgrip_env.io_utils import atomic_save_png, atomic_write_text
+from softgrip_env.io_utils import OutputFolder, atomic_save_png, atomic_write_text
 from softgrip_env.units import MM, MPA
 
 DEFAULT_OUT_DIR = Path("outputs") / "fingertip_validation"
@@ -349,12 +348,14 @@ def run_from_args(args: argparse.Namespace) -> int:
         Process exit status: 0 on success, 2 when a solve fails.
     """
     config = FingertipValidationConfig.coarse() if args.coarse else FingertipValidationConfig()
-    try:
-        v = run_fingertip_validation(config)
-    except (ValueError, FluidFingerSolveError, FEMConvergenceError) as exc:
-        print(f"fingertip validation: {exc}", file=sys.stderr)
-        return 2
-    paths = write_validation_outputs(v, args.out, plots=not args.no_plots)
+    files = (CSV_NAME, FIGURE_NAME, "manifest.json")
+    with OutputFolder(args.out, files, command="softgrip fingertip-validation") as stage:
+        try:
+            v = run_fingertip_validation(config)
+        except (FluidFingerSolveError, FEMConvergenceError) as exc:
+            raise ValueError(f"a solve of the comparison failed: {exc}") from exc
+        paths = write_validation_outputs(v, stage, plots=not args.no_plots)
+        paths = {k: Path(args.out) / p.name for k, p in paths.items()}
     for p, w in zip(v.initial_pressures_pa, v.agreement_from_load_n_per_m, strict=True):
         print(f"p1 = {p / MPA:g} MPa: widths within {100 * config.tolerance:g} % from {w * MM:.3g} N/mm")
     for path in paths.values():

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -21,9 +20,12 @@ from softgrip_env import units
 from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
 from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
-from softgrip_env.experiments.study_outputs import write_study_outputs
-from softgrip_env.io_utils import atomic_save_png, atomic_write_text
+from softgrip_env.experiments.study_outputs import FEM_WORK_DIR, STUDY_FILES, write_study_outputs
+from softgrip_env.io_utils import OutputFolder, atomic_save_png, atomic_write_text
 from softgrip_env.mjcf.finger_models import registry
+
+LIFT_MAP_FILES = ("lift_map.csv", "min_lift_pressure.csv", "lift_map.png", "manifest.json")
+"""The output set of the lift map."""
 
 
 def write_lift_map_outputs(result, out_dir: str | Path) -> list[Path]:
@@ -144,42 +146,45 @@ def _refused_option(args: argparse.Namespace) -> str | None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
+    """Run the study; bad options raise ``ValueError`` (status 2 at the CLI boundary)."""
     refused = _refused_option(args)
     if refused is not None:
-        print(f"softgrip study: {refused}", file=sys.stderr)
-        return 2
+        raise ValueError(refused)
     finger_model = args.finger_model or registry.DEFAULT_FINGER_MODEL
+    if args.fem_sweeps is not None and not args.fem_sweeps.is_dir():
+        raise ValueError(f"--fem-sweeps={args.fem_sweeps} is not a folder: give the folder holding ball_rs<RS>.csv")
     if args.which == "static-ball":
         backend = args.backend or "mujoco"
-        try:
-            cfg = StaticBallStudyConfig(
-                backend=backend,
-                finger_model=finger_model,
-                actuation_file=args.actuation_file,
-                fem_mesh=args.fem_mesh or "default",
-                fem_sweeps_dir=None if args.fem_sweeps is None else str(args.fem_sweeps),
-                gravity=bool(args.gravity),
-            )
-        except ValueError as exc:
-            print(f"softgrip study: {exc}", file=sys.stderr)
-            return 2
+        cfg = StaticBallStudyConfig(
+            backend=backend,
+            finger_model=finger_model,
+            actuation_file=args.actuation_file,
+            fem_mesh=args.fem_mesh or "default",
+            fem_sweeps_dir=None if args.fem_sweeps is None else str(args.fem_sweeps),
+            gravity=bool(args.gravity),
+        )
         tag = finger_model if backend == "mujoco" else "fem"
         out = args.out or Path("outputs/study") / f"static_ball_{tag}"
-        result = run_static_ball_study(cfg, work_dir=out / "fem_sweeps" if backend == "fem" else None)
-        for p in write_study_outputs(result, out):
-            print(p)
+        # The FEM backend solves its sweeps into the target's fem_sweeps/ folder, in place, so that
+        # their checkpoints survive a kill; the folder is carried into the new output set.
+        keep = (FEM_WORK_DIR,) if backend == "fem" and args.fem_sweeps is None else ()
+        folder = OutputFolder(out, STUDY_FILES, keep=keep, command="softgrip study static-ball")
+        with folder as stage:
+            work_dir = folder.target / FEM_WORK_DIR if keep else None
+            result = run_static_ball_study(cfg, work_dir=work_dir)
+            names = [p.name for p in write_study_outputs(result, stage, report_dir=folder.target)]
+        for name in names:
+            print(out / name)
         print(f"contact onset (kPa): {result.onset_kpa}  ({result.wall_time_s:.2f} s)")
         return 0
 
-    try:
-        map_cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)
-        if args.gravity is not None:
-            map_cfg = replace(map_cfg, run=replace(map_cfg.lift_run, gravity=args.gravity))
-    except ValueError as exc:
-        print(f"softgrip study: {exc}", file=sys.stderr)
-        return 2
+    map_cfg = LiftMapConfig(finger_model=finger_model, actuation_file=args.actuation_file)
+    if args.gravity is not None:
+        map_cfg = replace(map_cfg, run=replace(map_cfg.lift_run, gravity=args.gravity))
     out = args.out or Path("outputs/study") / f"lift_map_{finger_model}"
-    map_result = run_lift_map(map_cfg)
-    for p in write_lift_map_outputs(map_result, out):
-        print(p)
+    with OutputFolder(out, LIFT_MAP_FILES, command="softgrip study lift-map") as stage:
+        map_result = run_lift_map(map_cfg)
+        names = [p.name for p in write_lift_map_outputs(map_result, stage)]
+    for name in names:
+        print(out / name)
     return 0

@@ -19,11 +19,24 @@ from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.experiments.parametric_study import COLUMNS, PAPER_ONSET_KPA, StudyResult
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 
+FEM_WORK_DIR = "fem_sweeps"
+"""Where the FEM backend solves its sweeps (and keeps their checkpoints) inside the output folder."""
+
 FIGURES = {
     "avg_total_deformation_mm": ("fig9_avg_total_deformation.png", "average total deformation (mm)", "Fig. 9"),
     "finger_vm_avg_kpa": ("fig11_finger_von_mises_avg.png", "average finger von Mises stress (kPa)", "Fig. 11"),
     "ball_stress_avg_kpa": ("fig13_ball_stress_avg.png", "average ball stress (kPa)", "Fig. 13"),
 }
+
+STUDY_FILES = (
+    "results.csv",
+    "contact_onset.json",
+    *(name for name, _label, _fig in FIGURES.values()),
+    "report.md",
+    "manifest.json",
+    FEM_WORK_DIR,
+)
+"""Every file and folder a static-ball study may write: its output set."""
 
 
 def results_csv(result: StudyResult) -> str:
@@ -81,7 +94,12 @@ def _sibling_other_backend(out_dir: Path, backend: str) -> Path | None:
     if not parent.is_dir():
         return None
     for d in sorted(parent.iterdir()):
-        if d == out_dir.resolve() or not (d / "results.csv").is_file() or not (d / "manifest.json").is_file():
+        if (
+            d.name.startswith(".")
+            or d == out_dir.resolve()
+            or not (d / "results.csv").is_file()
+            or not (d / "manifest.json").is_file()
+        ):
             continue
         other = json.loads((d / "manifest.json").read_text()).get("backend")
         if other and other != backend:
@@ -149,8 +167,15 @@ def report_markdown(result: StudyResult, out_dir: Path, figures: list[Path]) -> 
     return "\n".join(lines) + "\n"
 
 
-def write_study_outputs(result: StudyResult, out_dir: str | Path) -> list[Path]:
-    """Write every file of the study into ``out_dir`` atomically (a rerun replaces them)."""
+def write_study_outputs(
+    result: StudyResult, out_dir: str | Path, *, report_dir: str | Path | None = None
+) -> list[Path]:
+    """Write every file of the study into ``out_dir`` atomically (a rerun replaces them).
+
+    ``report_dir`` is the folder the files will be read from when ``out_dir`` is a staging
+    folder (:class:`~softgrip_env.io_utils.OutputFolder`): the report looks beside it for a run
+    of the other backend. None: ``out_dir`` itself.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = [
@@ -159,7 +184,8 @@ def write_study_outputs(result: StudyResult, out_dir: str | Path) -> list[Path]:
     ]
     figures = plot_figures(result, out)
     written += figures
-    written.append(atomic_write_text(out / "report.md", report_markdown(result, out, figures)))
+    final = Path(report_dir) if report_dir is not None else out
+    written.append(atomic_write_text(out / "report.md", report_markdown(result, final, figures)))
     files = [p.name for p in written] + ["manifest.json"]
     written.append(
         write_manifest(

@@ -2,28 +2,39 @@
 
 Writes ``material_curves.png`` (uniaxial, equibiaxial and planar nominal stress against stretch,
 incompressible limit, with the Drucker-stable range marked) and ``material_curves.csv`` (the
-plotted values) into ``--out`` (default ``outputs/material``). matplotlib is imported only when
-the command runs.
+plotted values) into ``--out`` (default ``outputs/material``) as one output set
+(:class:`~softgrip_env.io_utils.OutputFolder`). matplotlib is imported only when the command runs.
+
+``--max-stretch`` lies in ``(1, 10]``: silicone rubbers break below 900 % elongation (stretch 10;
+KE-575-U and its kind well below), and the Yeoh constants are fitted to far smaller stretches,
+so curves beyond it would be extrapolation of a polynomial energy (``1e9`` gave -1e46 kPa).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.cli_args import number
 
 DEFAULT_OUT_DIR = Path("outputs") / "material"
+MAX_STRETCH = 10.0
+"""Largest stretch plotted (dimensionless); see the module docstring."""
+FILES = ("material_curves.png", "material_curves.csv")
+"""The command's output set."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``material-curves`` options to ``parser``."""
     parser.add_argument("--out", default=str(DEFAULT_OUT_DIR), help="output folder (default: outputs/material)")
     parser.add_argument(
-        "--max-stretch", type=float, default=3.0, help="largest stretch to plot (dimensionless, default: 3)"
+        "--max-stretch",
+        type=number(1.0, MAX_STRETCH, lo_open=True),
+        default=3.0,
+        help=f"largest stretch to plot (dimensionless, in (1, {MAX_STRETCH:g}]; default: 3)",
     )
 
 
@@ -37,30 +48,33 @@ def curves(max_stretch: float, n: int = 201):
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Write the plot and the table; returns the exit status."""
+    # matplotlib is the optional plot extra: a missing one is reported by the CLI with the hint to install it
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from softgrip_env.io_utils import OutputFolder
+
+    with OutputFolder(args.out, FILES, command="softgrip material-curves") as stage:
+        _write(stage, args.max_stretch, plt)
+    out = Path(args.out)
+    print(f"material-curves: wrote {out / 'material_curves.png'} and {out / 'material_curves.csv'}")
+    return 0
+
+
+def _write(out: Path, max_stretch: float, plt) -> None:
+    """The plot and the table of the curves up to ``max_stretch`` (dimensionless) into ``out``."""
     from softgrip_env.io_utils import atomic_save_png, atomic_write_text
     from softgrip_env.materials import KE_575_U, MODES, drucker_stability
 
-    if not (np.isfinite(args.max_stretch) and args.max_stretch > 1.0):
-        print(
-            f"material-curves: --max-stretch={args.max_stretch!r} is invalid: valid range is (1, inf)", file=sys.stderr
-        )
-        return 2
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("material-curves: matplotlib is needed (pip install softgrip-env[plot])", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    lam, stress = curves(args.max_stretch)
-    report = drucker_stability(KE_575_U, stretch_range=(0.1, max(10.0, args.max_stretch)))
+    lam, stress = curves(max_stretch)
+    report = drucker_stability(KE_575_U, stretch_range=(0.1, max(10.0, max_stretch)))
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
     for mode in MODES:
         ax.plot(lam, stress[mode] / units.KPA, label=mode)
         hi = report.stable_range[mode][1]
-        if hi < args.max_stretch:
+        if hi < max_stretch:
             ax.axvline(hi, ls=":", lw=0.8, color=ax.lines[-1].get_color())
     m = KE_575_U
     ax.set_xlabel("stretch (-)")
@@ -79,16 +93,3 @@ def run_from_args(args: argparse.Namespace) -> int:
     for i, s in enumerate(lam):
         rows.append(f"{s:.6g}," + ",".join(f"{stress[mode][i] / units.KPA:.6g}" for mode in MODES))
     atomic_write_text(out / "material_curves.csv", "\n".join(rows) + "\n")
-    print(f"material-curves: wrote {out / 'material_curves.png'} and {out / 'material_curves.csv'}")
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry point: ``python -m softgrip_env.fem.material_command``."""
-    parser = argparse.ArgumentParser(prog="softgrip material-curves", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return run_from_args(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

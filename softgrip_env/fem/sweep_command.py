@@ -19,7 +19,10 @@ and the base plate as a contact surface. The three switches override the case on
 A killed sweep restarts from its last converged pressure when run again with the same options
 (the checkpoint ``FILE.checkpoint.npz`` sits next to the output); ``--no-resume`` starts over.
 Exit status: 0 on success, 2 on bad arguments, 3 when Newton does not converge (the message
-names the pressure reached; no CSV is written).
+names the pressure reached; no CSV is written), 1 on an I/O failure, 130 on Ctrl-C (see
+:mod:`softgrip_env.cli`). The CSV and its JSON sidecar are one output set
+(:class:`~softgrip_env.io_utils.OutputFiles`): they are staged in ``.FILE.partial-XXXX`` beside the
+output and put in place together at the end, so a killed run leaves the previous pair.
 """
 
 from __future__ import annotations
@@ -29,6 +32,18 @@ import sys
 from pathlib import Path
 
 from softgrip_env import units
+from softgrip_env.cli_args import ball_depth_range_m, number, range_text, spacing_range_m
+from softgrip_env.io_utils import OutputFiles, check_writable_file
+
+MAX_PRESSURE_KPA = 100.0
+"""Highest chamber pressure a sweep accepts (kPa): the ceiling of the MuJoCo actuation's pressure
+command (``MAX_PRESSURE_LIMIT_PA`` in :mod:`softgrip_env.mjcf.actuation`, which the FEM layer does
+not import; a test keeps the two equal). A sweep above it could not calibrate any finger model,
+and a value in Pa typed for kPa lands far above it."""
+
+MAX_FRICTION = 5.0
+"""Largest finger-ball Coulomb coefficient accepted (dimensionless), the bound ActuationParams puts
+on the MuJoCo contact's friction (silicone on steel is about 0.3 to 1)."""
 
 DEFAULT_OUT_DIR = Path("outputs") / "fem_sweeps"
 """Where ``--out`` defaults to: ``outputs/fem_sweeps/<load case>/free.csv``, ``ball_rs<RS>.csv``
@@ -61,19 +76,29 @@ def parse_pressures_kpa(text: str) -> tuple[float, ...]:
         ) from None
     if not values or any(not v > 0 for v in values) or any(b <= a for a, b in zip(values, values[1:], strict=False)):
         raise ValueError(f"--pressures-kpa={text!r} is invalid: pressures must be > 0 kPa and increasing")
+    if any(not v <= MAX_PRESSURE_KPA for v in values):
+        raise ValueError(
+            f"--pressures-kpa={text!r} is invalid: every pressure must lie in the valid range "
+            f"{range_text(0.0, MAX_PRESSURE_KPA, 'kPa', lo_open=True)}"
+        )
     return tuple(values)
 
 
 def parse_spacing_mm(text: str) -> float | None:
-    """``free`` -> None, else the radial spacing in mm (> 0)."""
+    """``free`` -> None, else the radial spacing in mm, inside :func:`~softgrip_env.cli_args.spacing_range_m`."""
     if text.strip().lower() == "free":
         return None
     try:
         v = float(text)
     except ValueError:
         v = float("nan")
-    if not v > 0:
-        raise ValueError(f"--spacing-mm={text!r} is invalid: use free or a spacing > 0 mm (the paper's: 30, 35, 40)")
+    lo_m, hi_m = spacing_range_m()
+    lo, hi = lo_m / units.MM, hi_m / units.MM
+    if not lo < v <= hi:
+        raise ValueError(
+            f"--spacing-mm={text!r} is invalid: use free or a spacing in the valid range "
+            f"{range_text(lo, hi, 'mm', lo_open=True)} (the paper's: 30, 35, 40)"
+        )
     return v
 
 
@@ -124,10 +149,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="hex27",
         help="displacement element (default: hex27; hex8 locks and is there only to show it)",
     )
-    parser.add_argument("--friction", type=float, default=None, help="Coulomb coefficient finger-ball (default: 0.5)")
+    parser.add_argument(
+        "--friction",
+        type=number(0.0, MAX_FRICTION),
+        default=None,
+        help="Coulomb coefficient finger-ball (default: 0.5)",
+    )
+    depth_lo_m, depth_hi_m = ball_depth_range_m()
     parser.add_argument(
         "--ball-depth-mm",
-        type=float,
+        type=number(depth_lo_m / units.MM, depth_hi_m / units.MM, "mm", lo_open=True, hi_open=True),
         default=None,
         help="mounting face to ball centre in mm (default: the identified GripperGeometry value)",
     )
@@ -187,21 +218,29 @@ def default_out_path(config) -> Path:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    """Run the sweep described by ``args``; returns the exit status."""
-    try:
-        config = config_from_args(args)
-    except ValueError as exc:
-        print(f"fem-sweep: {exc}", file=sys.stderr)
-        return 2
-    from softgrip_env.fem.solver import NonConvergenceError
-    from softgrip_env.fem.sweep import run_and_write
+    """Run the sweep described by ``args``; returns the exit status.
 
-    out = Path(args.out) if args.out else default_out_path(config)
+    Bad arguments raise ``ValueError`` and unwritable outputs ``OSError`` before anything is
+    solved (the CLI boundary reports them); the checkpoint beside the output survives a kill.
+    """
+    config = config_from_args(args)
+    from softgrip_env.fem.solver import NonConvergenceError
+    from softgrip_env.fem.sweep import checkpoint_path_for, run_pressure_sweep
+
+    out = check_writable_file(args.out if args.out else default_out_path(config), "--out")
+    if args.vtu:
+        check_writable_file(args.vtu, "--vtu")
+    ckpt = checkpoint_path_for(out)
     try:
-        result = run_and_write(config, out, progress=not args.quiet, resume=not args.no_resume)
+        with OutputFiles(out.parent, out.name) as stage:
+            if args.no_resume and ckpt.exists():
+                ckpt.unlink()
+            result = run_pressure_sweep(config, checkpoint_path=ckpt, progress=not args.quiet)
+            result.write(stage / out.name)
     except NonConvergenceError as exc:
-        print(f"fem-sweep: {exc}; no output written (progress kept in the checkpoint)", file=sys.stderr)
+        print(f"softgrip fem-sweep: {exc}; no output written (progress kept in the checkpoint)", file=sys.stderr)
         return 3
+    ckpt.unlink(missing_ok=True)
     if args.vtu:
         result.write_vtu(args.vtu)
     print(
@@ -209,14 +248,3 @@ def run_from_args(args: argparse.Namespace) -> int:
         f"{result.total_s:.1f} s, {result.mesh_info['n_dofs']} dofs, solver {result.solver_backend})"
     )
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry point: ``python -m softgrip_env.fem.sweep_command``."""
-    parser = argparse.ArgumentParser(prog="softgrip fem-sweep", description=__doc__.split("\n\n")[0])
-    add_arguments(parser)
-    return run_from_args(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

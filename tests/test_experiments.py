@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import json
@@ -13,7 +12,7 @@ import pytest
 
 from softgrip_env import paths
 from softgrip_env.calibration.surrogates import surrogates_for
-from softgrip_env.experiments import study_command
+from softgrip_env.cli import main as cli_main
 from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
 from softgrip_env.experiments.lift_outputs import write_lift_outputs
 from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce, run_lift
@@ -333,9 +332,6 @@ def test_a_diverging_lift_map_case_raises_naming_it(diverging_actuation):
 def test_study_command_refuses_an_option_that_does_not_apply(argv, flag, capsys, tmp_path):
     """An option the chosen study or backend would ignore ends the command with status 2, naming it,
     before anything runs or is written."""
-    parser = argparse.ArgumentParser()
-    study_command.add_arguments(parser)
-    args = parser.parse_args([*argv, "--out", str(tmp_path / "out")])
-    assert study_command.run_from_args(args) == 2
+    assert cli_main(["study", *argv, "--out", str(tmp_path / "out")]) == 2
     assert flag in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -13,6 +13,7 @@ import pytest
 
 import softgrip_env
 from softgrip_env.analytical.fluid_finger import FluidFinger, ForceBalance, solve_loaded_state
+from softgrip_env.cli import main as cli_main
 from softgrip_env.experiments import fingertip
 from softgrip_env.experiments.fingertip import (
     CSV_COLUMNS,
@@ -184,12 +185,11 @@ def test_command_defaults_to_outputs_fingertip_and_the_paper_balance():
 
 
 def test_command_reports_an_impossible_load_instead_of_crashing(tmp_path, capsys):
-    """A load above the model's capacity exits with status 2 and a message naming load_n_per_m."""
-    parser = argparse.ArgumentParser()
-    fingertip.add_arguments(parser)
-    args = parser.parse_args(["--out", str(tmp_path), "--coarse", "--no-plots", "--max-load-n-per-mm", "100"])
-    assert fingertip.run_from_args(args) == 2
-    assert "load_n_per_m" in capsys.readouterr().err
+    """A load above the flag's range exits with status 2 and a message naming the flag, before
+    anything is written."""
+    argv = ["fingertip", "--out", str(tmp_path), "--coarse", "--no-plots", "--max-load-n-per-mm", "100"]
+    assert cli_main(argv) == 2
+    assert "--max-load-n-per-mm" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
 
 

@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from softgrip_env.cli import main as cli_main
 from softgrip_env.fem import material_command, sweep_command
 
 
@@ -89,8 +90,7 @@ def test_ball_options_without_a_ball_are_refused_by_name(argv, flag):
 def test_bad_arguments_exit_with_status_2_and_write_nothing(tmp_path, capsys):
     """An invalid spacing is reported on stderr, no file appears, the status is 2."""
     out = tmp_path / "x.csv"
-    args = _parse(sweep_command, ["--spacing-mm", "ten", "--out", str(out), "--quiet"])
-    assert sweep_command.run_from_args(args) == 2
+    assert cli_main(["fem-sweep", "--spacing-mm", "ten", "--out", str(out), "--quiet"]) == 2
     assert "--spacing-mm" in capsys.readouterr().err
     assert not out.exists()
 

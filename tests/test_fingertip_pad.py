@@ -3,7 +3,6 @@ law in the plate rig and in the grasp, stiffens with initial pressure, and refus
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -12,7 +11,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from softgrip_env.calibration.fingertip_pad_command import add_arguments, run_from_args
 from softgrip_env.calibration.fingertip_pad_files import (
     SHIPPED_INITIAL_PRESSURES_PA,
     fitted_pad_name,
@@ -27,6 +25,7 @@ from softgrip_env.calibration.fingertip_pad_fit import (
     analytic_deflections_m,
     fit_fingertip_pad,
 )
+from softgrip_env.cli import main as cli_main
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, SCENES, build_model, build_spec
@@ -294,9 +293,7 @@ def test_fit_command_never_overwrites_an_existing_file(tmp_path):
     """An existing target makes the command fail before fitting, leaving the file as it was."""
     target = tmp_path / fitted_pad_name(10e3)
     target.write_text("keep")
-    parser = argparse.ArgumentParser()
-    add_arguments(parser)
-    rc = run_from_args(parser.parse_args(["--initial-pressure-kpa", "10", "--out-dir", str(tmp_path)]))
+    rc = cli_main(["fit-fingertip-pad", "--initial-pressure-kpa", "10", "--out-dir", str(tmp_path)])
     assert rc == 2 and target.read_text() == "keep"
 
 

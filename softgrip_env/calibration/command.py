@@ -184,11 +184,20 @@ def run_from_args(args: argparse.Namespace) -> int:
     # matplotlib is the optional plot extra: a missing one is reported by the CLI before the fit starts
     import matplotlib  # noqa: F401
 
+    sweeps = []
+    for path in args.sweep:
+        try:
+            sweeps.append(read_sweep(path))
+        except SweepFormatError as exc:
+            raise ValueError(f"{exc}; no fitted file was written") from exc
+        except UnicodeDecodeError as exc:
+            raise ValueError(
+                f"--sweep={path}: not a UTF-8 text CSV ({exc.reason}); no fitted file was written"
+            ) from None
     try:
-        sweeps = [read_sweep(p) for p in args.sweep]
-    except SweepFormatError as exc:
-        raise ValueError(f"{exc}; no fitted file was written") from exc
-    initial = load_actuation_file(args.initial) if args.initial else ActuationParams(finger_model=args.finger_model)
+        initial = load_actuation_file(args.initial) if args.initial else ActuationParams(finger_model=args.finger_model)
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"--initial={args.initial}: not a UTF-8 JSON text file ({exc.reason})") from None
     cfg = FitConfig(finger_model=args.finger_model, fit_fields=fields)
     t0 = time.perf_counter()
     with OutputFiles(out.parent, out.name, last=(out.name,)) as stage:

@@ -39,8 +39,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def check_pressure_flag(flag: str, pressure_kpa: float, actuation_file: str | None, finger_model: str) -> None:
-    """Refuse a pressure above the ``max_pressure_pa`` of the actuation a run builds (message in kPa)."""
-    limit_kpa = max_pressure_pa(actuation_file, finger_model) / units.KPA
+    """Refuse a pressure above the ``max_pressure_pa`` of the actuation a run builds (message in kPa).
+
+    Reading the actuation file here also refuses a file that is not JSON text before anything runs.
+    """
+    try:
+        limit_kpa = max_pressure_pa(actuation_file, finger_model) / units.KPA
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"--actuation-file={actuation_file}: not a UTF-8 JSON text file ({exc.reason})") from None
     source = actuation_file or f"the {finger_model} model's default actuation"
     check_flag(flag, pressure_kpa, 0.0, limit_kpa, "kPa", why=f"max_pressure_pa of {source}")
 

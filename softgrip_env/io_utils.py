@@ -38,11 +38,19 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             os.fsync(fh.fileno())
         _make_readable(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        _name_path(exc, path)
         raise
     return path
+
+
+def _name_path(exc: BaseException, path: str | os.PathLike) -> None:
+    """Give an ``OSError`` raised while writing ``path`` that path, if it names none (a full disk
+    surfaces in ``write`` or ``fsync`` without a file name), so that the message can say where."""
+    if isinstance(exc, OSError) and exc.filename is None:
+        exc.filename = str(path)
 
 
 def _make_readable(path: str | os.PathLike) -> None:
@@ -88,11 +96,14 @@ class AtomicOutput:
                     os.fsync(fh.fileno())  # a full disk shows here, before the file replaces the old one
                 _make_readable(self.tmp)
                 os.replace(self.tmp, self.path)
-            except BaseException:
+            except BaseException as err:
                 self.tmp.unlink(missing_ok=True)
+                _name_path(err, self.path)
                 raise
-        elif self.tmp.exists():
-            self.tmp.unlink()
+        else:
+            self.tmp.unlink(missing_ok=True)
+            if exc is not None:
+                _name_path(exc, self.path)
 
 
 def atomic_save_png(fig: Any, path: str | os.PathLike, *, dpi: int = 110) -> Path:
@@ -275,6 +286,9 @@ class OutputFolder:
             and not any(e.name.startswith(f".{n}.") or e.name.startswith(f".{Path(n).stem}.") for n in ours)
         )
 
+    def _final_dir(self) -> Path:
+        return self.target
+
     def prepare(self) -> Path:
         """Check the target, clear litter of killed runs, make the stage; returns the stage's path."""
         check_writable_dir(self.target, self.flag)
@@ -337,6 +351,7 @@ class OutputFolder:
         if exc_type is None:
             self.commit()
         else:
+            _name_final_path(exc, self.stage, self._final_dir())
             self.abort()
 
 
@@ -365,6 +380,9 @@ class OutputFiles:
         self.flag = flag
         self.stage: Path | None = None
         self._lock_fd: int | None = None
+
+    def _final_dir(self) -> Path:
+        return self.folder
 
     def prepare(self) -> Path:
         """Check the folder, finish or clear the stages of killed runs, make the stage; returns it."""
@@ -406,6 +424,7 @@ class OutputFiles:
         if exc_type is None:
             self.commit()
         else:
+            _name_final_path(exc, self.stage, self._final_dir())
             self.abort()
 
 
@@ -428,3 +447,13 @@ def _make_readable_dir(path: Path) -> None:
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(path, 0o777 & ~umask)
+
+
+def _name_final_path(exc: BaseException | None, stage: Path | None, final: Path) -> None:
+    """Make an ``OSError`` about a file in the staging folder name the file it was to become."""
+    if not isinstance(exc, OSError) or stage is None or exc.filename is None:
+        return
+    try:
+        exc.filename = str(final / Path(exc.filename).relative_to(stage))
+    except (ValueError, TypeError):
+        pass

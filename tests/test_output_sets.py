@@ -129,14 +129,15 @@ def test_study_killed_then_interrupted_keeps_the_old_set_and_leaves_no_litter(tm
     assert _snapshot(target) == old
 
 
-def test_fem_sweep_killed_and_interrupted_keeps_the_old_pair_and_its_checkpoint_then_resumes(tmp_path):
+def test_fem_sweep_killed_and_interrupted_keeps_the_old_pair_and_its_checkpoint(tmp_path):
     """fem-sweep (coarse mesh, two pressures) killed after its first pressure leaves the old CSV
     and JSON untouched and the checkpoint in place; an interrupted rerun (status 130) removes the
-    stale stage and its own and keeps the checkpoint byte for byte; the final run resumes from
-    the first pressure and writes both rows, then drops the checkpoint, leaving no litter."""
+    stale stage and its own and keeps the checkpoint byte for byte, so a later run resumes (that a
+    resumed sweep matches an uninterrupted one bit for bit is test_fem_solver's, and the command's
+    commit of a finished pair is test_fem_commands')."""
     folder = tmp_path / "sweeps"
     old = _old_set(folder, ["free.csv", "free.json"])
-    argv = ["fem-sweep", "--mesh", "coarse", "--pressures-kpa", "0.5,1", "--out", str(folder / "free.csv"), "--quiet"]
+    argv = ["fem-sweep", "--mesh", "coarse", "--pressures-kpa", "0.2,0.4", "--out", str(folder / "free.csv"), "--quiet"]
     ckpt = folder / "free.csv.checkpoint.npz"
     log = tmp_path / "killed.log"
     proc = _start(argv, log)
@@ -153,18 +154,6 @@ def test_fem_sweep_killed_and_interrupted_keeps_the_old_pair_and_its_checkpoint_
     assert "Traceback" not in log.read_text()
     assert _litter(folder) == [] and ckpt.read_bytes() == saved
     assert {k: v for k, v in _snapshot(folder).items() if k in old} == old
-
-    done = subprocess.run(
-        [sys.executable, "-m", "softgrip_env.cli", *argv],
-        capture_output=True,
-        text=True,
-        env=dict(os.environ, PYTHONPATH=str(REPO), MKL_NUM_THREADS="1", OMP_NUM_THREADS="1"),
-    )
-    assert done.returncode == 0, done.stderr
-    sidecar = json.loads((folder / "free.json").read_text())
-    assert sidecar["resumed_from_pa"] == 500.0  # resumed after the first pressure, 0.5 kPa
-    assert len((folder / "free.csv").read_text().splitlines()) == 3  # header and two pressures
-    assert not ckpt.exists() and _litter(folder) == []
 
 
 def _material_curves(out: Path, max_stretch: str) -> int:

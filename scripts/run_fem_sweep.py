@@ -23,6 +23,7 @@ from pathlib import Path
 os.environ.setdefault("MKL_NUM_THREADS", "2")
 os.environ.setdefault("OMP_NUM_THREADS", "2")
 
+from softgrip_env.cli import run_guarded  # noqa: E402
 from softgrip_env.fem import sweep_command  # noqa: E402
 from softgrip_env.fem.shipped import GOLDEN, shipped_set  # noqa: E402
 
@@ -70,4 +71,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_guarded("run_fem_sweep.py", main))

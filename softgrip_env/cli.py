@@ -29,6 +29,7 @@ import importlib
 import importlib.util
 import os
 import sys
+from collections.abc import Callable
 from typing import NoReturn
 
 from softgrip_env._version import __version__
@@ -135,7 +136,7 @@ def _one_line(text: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``softgrip`` console script; returns the exit status (module docstring)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    debug = os.environ.get(DEBUG_ENV, "") not in ("", "0")
+    debug = debug_requested()
     while argv and argv[0] == "--debug":
         debug = True
         argv = argv[1:]
@@ -151,7 +152,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if args.command is None and not argv else 2
     name = argv[0]
     prog = f"softgrip {name}"
-    try:
+
+    def run() -> int:
+        nonlocal debug
         choose_gl_backend()
         module = importlib.import_module(available[name][0])
         parser = _Parser(prog=prog, description=available[name][1])
@@ -164,8 +167,25 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         debug = debug or args.debug
         return int(module.run_from_args(args) or 0)
+
+    return run_guarded(prog, run, debug=lambda: debug)
+
+
+def debug_requested() -> bool:
+    """True when ``SOFTGRIP_DEBUG`` asks for tracebacks."""
+    return os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
+def run_guarded(prog: str, func: Callable[[], int], *, debug: Callable[[], bool] = debug_requested) -> int:
+    """Run ``func`` inside the error boundary: its status, or the one-line report's (module docstring).
+
+    ``debug`` is asked after a failure whether to let the exception through instead (its
+    traceback); scripts that front a command use this with the default, the environment variable.
+    """
+    try:
+        return func()
     except (Exception, KeyboardInterrupt) as exc:
-        if debug:
+        if debug():
             raise
         line, status = describe_failure(exc)
         print(f"{prog}: {_one_line(line)}", file=sys.stderr)

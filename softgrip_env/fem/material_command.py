@@ -48,15 +48,15 @@ def curves(max_stretch: float, n: int = 201):
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Write the plot and the table; returns the exit status."""
-    # matplotlib is the optional plot extra: a missing one is reported by the CLI with the hint to install it
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from softgrip_env.io_utils import OutputFolder
 
     with OutputFolder(args.out, FILES, command="softgrip material-curves") as stage:
+        # matplotlib is the optional plot extra: a missing one is reported by the CLI with the hint to install it
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         _write(stage, args.max_stretch, plt)
     out = Path(args.out)
     print(f"material-curves: wrote {out / 'material_curves.png'} and {out / 'material_curves.csv'}")

@@ -53,6 +53,18 @@ CASES = [
     (["lift", "--out", "{file}"], ["{file}", "is a file"], 1),
     (["lift", "--out", "{foreign}"], ["--out", "notes.txt"], 2),
     (["lift", "--no-such-flag"], ["--no-such-flag"], 2),
+    # pick-up
+    (["pick-up", "--pressure-kpa", "-5"], ["--pressure-kpa", "-5", "[0, 100] kPa"], 2),
+    (["pick-up", "--pressure-kpa", "61"], ["--pressure-kpa", "61", "[0, 60] kPa"], 2),
+    (["pick-up", "--spacing-mm", "0.03"], ["--spacing-mm", "0.03", "(25, 100] mm"], 2),
+    (["pick-up", "--ball-density-kg-m3", "7.85"], ["--ball-density-kg-m3", "7.85", "[10, 25000] kg/m^3"], 2),
+    (["pick-up", "--ball-density-kg-m3", "nan"], ["--ball-density-kg-m3", "nan"], 2),
+    (["pick-up", "--out", "{under}"], ["{file}", "is a file"], 1),
+    (["pick-up", "--out", "{foreign}"], ["--out", "notes.txt"], 2),
+    # rebuild
+    (["rebuild", "--only", "fitz"], ["--only", "fitz", "sweeps, fits"], 2),
+    (["rebuild", "--root", "{file}"], ["--root", "{file}"], 2),
+    (["rebuild", "--root", "{dir}"], ["--root", "{dir}", "calibration"], 2),
     # study
     (["study", "sideways"], ["sideways"], 2),
     (["study", "static-ball", "--backend", "ansys"], ["--backend", "ansys"], 2),

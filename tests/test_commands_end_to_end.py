@@ -25,17 +25,19 @@ FEM_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
 """First pressure with contact in the shipped FEM ball sweeps (kPa), at RS 30 / 35 / 40 mm."""
 
 
-def test_softgrip_pick_up_lifts_in_the_papers_load_case_and_not_with_gravity(tmp_path, capsys):
-    """20 kPa, RS 30 mm: without gravity (the paper's static case) the ball rides the 30 mm lift (within
-    1 mm: the grip's slip); with gravity the grip's friction capacity is below the steel ball's weight
-    and the ball stays down."""
-    assert main(["pick-up", "--no-video", "--out", str(tmp_path)]) == 0
-    summary = json.loads((tmp_path / "lift.json").read_text())
-    assert summary["lifted"] and summary["ball_lift_mm"] == pytest.approx(30.0, abs=1.0)
-    gravity = summary["with_gravity"]
-    assert not gravity["lifted"] and gravity["grip_friction_capacity_n"] < gravity["ball_weight_n"]
+def test_softgrip_pick_up_lifts_the_foam_ball_against_gravity_and_not_the_steel_one(tmp_path, capsys):
+    """20 kPa, RS 30 mm, gravity on: the LiftingBall task's foam ball (6.5 g) rides the 30 mm mount
+    travel (within 2 mm: the mount servo's sag under load and the grip's slip); the paper's 5 N steel
+    ball stays down, because the grip's friction capacity is below its weight."""
+    assert main(["pick-up", "--no-video", "--out", str(tmp_path / "foam")]) == 0
+    foam = json.loads((tmp_path / "foam" / "lift.json").read_text())
+    assert foam["gravity"] and foam["lifted"] and foam["ball_lift_mm"] == pytest.approx(30.0, abs=2.0)
     for name in ("lift_timeseries.csv", "lift_plots.png", "report.md", "manifest.json"):
-        assert (tmp_path / name).stat().st_size > 0, name
+        assert (tmp_path / "foam" / name).stat().st_size > 0, name
+    argv = ["pick-up", "--no-video", "--ball-density-kg-m3", "7850", "--out", str(tmp_path / "steel")]
+    assert main(argv) == 0
+    steel = json.loads((tmp_path / "steel" / "lift.json").read_text())
+    assert not steel["lifted"] and steel["grip_friction_capacity_n"] < steel["ball_weight_n"]
 
 
 def test_softgrip_study_static_ball_with_the_fem_backend_reads_the_shipped_sweeps(tmp_path, capsys):
@@ -78,7 +80,7 @@ def test_softgrip_build_assets_regenerates_the_checked_in_models_and_meshes(tmp_
     shipped = paths.assets_dir() / "softgrip"
     scenes = sorted(p.name for p in tmp_path.glob("*.xml"))
     meshes = sorted(p.name for p in (tmp_path / "meshes").iterdir())
-    assert scenes == sorted(p.name for p in shipped.glob("*.xml")) and len(scenes) == 6  # 3 scenes x 2 models
+    assert scenes == sorted(p.name for p in shipped.glob("*.xml")) and len(scenes) == 8  # 4 scenes x 2 models
     assert meshes == sorted(p.name for p in (shipped / "meshes").iterdir())
     fields = ("body_pos", "body_mass", "geom_size", "jnt_stiffness", "dof_damping", "actuator_gainprm", "flex_vert")
     for name in scenes:

@@ -23,8 +23,8 @@ from pathlib import Path
 import pytest
 
 from softgrip_env import cli, io_utils
-from softgrip_env.experiments import lift_command
-from softgrip_env.experiments.lift_outputs import LIFT_FILES
+from softgrip_env.experiments import paper_lift_command
+from softgrip_env.experiments.free_ball_outputs import PAPER_LIFT_FILES
 from softgrip_env.experiments.study_outputs import STUDY_FILES
 
 REPO = Path(__file__).resolve().parents[1]
@@ -79,7 +79,7 @@ def test_lift_killed_mid_run_keeps_the_old_set_and_the_next_run_writes_a_complet
     the next run removes that stage and puts a complete new set in place (every file the
     manifest lists is there and none of the old bytes remain)."""
     target = tmp_path / "lift"
-    old = _old_set(target, [n for n in LIFT_FILES if not n.endswith((".mp4", ".gif"))])
+    old = _old_set(target, [n for n in PAPER_LIFT_FILES if not n.endswith((".mp4", ".gif"))])
     argv = ["lift", "--no-video", "--out", str(target)]
     log = tmp_path / "killed.log"
     proc = _start(argv, log)
@@ -101,7 +101,7 @@ def test_lift_killed_mid_run_keeps_the_old_set_and_the_next_run_writes_a_complet
     manifest = json.loads(new["manifest.json"])
     assert set(manifest["files"]) == set(new)
     assert all(new[name] != old.get(name) for name in new)
-    assert json.loads(new["lift.json"])["lifted"] is True  # the paper's load case lifts (README)
+    assert json.loads(new["lift.json"])["load_cases"]["no_gravity"]["mujoco"]["lifted"] is True  # README
 
 
 def test_study_killed_then_interrupted_keeps_the_old_set_and_leaves_no_litter(tmp_path):
@@ -212,7 +212,7 @@ def test_an_unwritable_target_is_refused_before_the_run_starts(tmp_path, monkeyp
     def reproduce(*args, **kwargs):
         raise AssertionError("the lift ran although its output folder cannot be written")
 
-    monkeypatch.setattr(lift_command, "reproduce", reproduce)
+    monkeypatch.setattr(paper_lift_command, "reproduce_paper_lift", reproduce)
     assert cli.main(["lift", "--no-video", "--out", str(target)]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and cause in err and str(tmp_path) in err

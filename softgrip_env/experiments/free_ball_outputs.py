@@ -22,6 +22,20 @@ from softgrip_env.experiments.manifest import write_manifest
 from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
 from softgrip_env.render import write_video
 
+PAPER_LIFT_FILES = (
+    "lift.json",
+    "lift_timeseries.csv",
+    "lift_plots.png",
+    "lift.mp4",
+    "lift.gif",
+    "report.md",
+    "manifest.json",
+    "lift_with_gravity.mp4",
+)
+"""Every file :func:`write_paper_lift_outputs` may write (the command's output set), and
+``lift_with_gravity.mp4``, which ``softgrip lift`` wrote when it was the mount-raising run: an old
+output folder is replaced, not refused."""
+
 CASE_LABELS = {"no_gravity": "no gravity (the paper's static analysis)", "gravity": "with gravity"}
 
 REPORT_ROWS = (

@@ -1,4 +1,10 @@
-"""``softgrip lift``: the lifting-ball reproduction from the command line (both load cases, video, plots, report)."""
+"""``softgrip pick-up``: a pick-up demonstration: close on the ball, then raise the mount (video, plots, report).
+
+With gravity on by default and the LiftingBall task's foam ball (``--ball-density-kg-m3 7850``
+gives the paper's steel ball, which these soft fingers cannot carry against gravity), or with
+``--no-gravity`` in the paper's static load case. The paper's own lifting-ball case, with the
+mount fixed, is ``softgrip lift`` (:mod:`softgrip_env.experiments.paper_lift_command`).
+"""
 
 from __future__ import annotations
 
@@ -9,9 +15,10 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.cli_args import check_flag, number, spacing_range_m
+from softgrip_env.envs.lifting_ball import DEFAULT_BALL_DENSITY_KG_M3
 from softgrip_env.experiments.common import max_pressure_pa
 from softgrip_env.experiments.lift_outputs import LIFT_FILES, write_lift_outputs
-from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce
+from softgrip_env.experiments.lifting_ball import LiftConfig, run_lift
 from softgrip_env.io_utils import OutputFolder
 from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 from softgrip_env.mjcf.finger_models import registry
@@ -33,9 +40,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
+    parser.add_argument(
+        "--ball-density-kg-m3",
+        type=number(10.0, 25000.0, "kg/m^3"),
+        default=DEFAULT_BALL_DENSITY_KG_M3,
+        help="ball density (kg/m^3; default: the LiftingBall task's foam ball; 7850: the paper's steel)",
+    )
+    parser.add_argument("--no-gravity", action="store_true", help="the paper's static load case: no gravity load")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
-    parser.add_argument("--gravity-video", action="store_true", help="also film the run with gravity")
-    parser.add_argument("--out", type=Path, default=Path("outputs/lift"), help="output folder")
+    parser.add_argument("--out", type=Path, default=Path("outputs/pick_up"), help="output folder")
 
 
 def check_pressure_flag(flag: str, pressure_kpa: float, actuation_file: str | None, finger_model: str) -> None:
@@ -59,17 +72,22 @@ def run_from_args(args: argparse.Namespace) -> int:
         finger_model=args.finger_model,
         actuation_file=args.actuation_file,
         render=not args.no_video,
+        gravity=not args.no_gravity,
+        ball_density_kg_m3=args.ball_density_kg_m3,
     )
-    with OutputFolder(args.out, LIFT_FILES, command="softgrip lift") as stage:
-        paper, with_gravity = reproduce(cfg, render_gravity=args.gravity_video)
-        names = [p.name for p in write_lift_outputs(paper, stage, with_gravity)]
+    with OutputFolder(args.out, LIFT_FILES, command="softgrip pick-up") as stage:
+        res = run_lift(cfg)
+        names = [p.name for p in write_lift_outputs(res, stage)]
     for name in names:
         print(Path(args.out) / name)
-    s, g = paper.summary, with_gravity.summary
-    print(
-        f"paper load case (no gravity): lifted={s['lifted']}, ball lift {s['ball_lift_mm']:.1f} mm, contact force "
-        f"{np.round(s['contact_force_final_n'], 3).tolist()} N\n"
-        f"with gravity: lifted={g['lifted']}, grip friction capacity {g['grip_friction_capacity_n']:.2f} N vs ball "
-        f"weight {g['ball_weight_n']:.2f} N  ({paper.wall_time_s + with_gravity.wall_time_s:.1f} s)"
+    s = res.summary
+    text = (
+        f"{s['load_case']}: lifted={s['lifted']}, ball lift {s['ball_lift_mm']:.1f} mm, contact force "
+        f"{np.round(s['contact_force_final_n'], 3).tolist()} N"
     )
+    if cfg.gravity:
+        text += (
+            f", grip friction capacity {s['grip_friction_capacity_n']:.2f} N vs ball weight {s['ball_weight_n']:.2f} N"
+        )
+    print(f"{text}  ({res.wall_time_s:.1f} s)")
     return 0

@@ -1,4 +1,4 @@
-"""The files of a lifting-ball run (:mod:`softgrip_env.experiments.lifting_ball`), written atomically.
+"""The files of a pick-up run (:mod:`softgrip_env.experiments.lifting_ball`), written atomically.
 
 :func:`write_lift_outputs` writes ``lift.json`` (the summary of the paper's load case, with the gravity
 run under ``"with_gravity"``), ``lift_timeseries.csv``, ``lift.mp4`` and ``lift.gif`` (two cameras side
@@ -116,36 +116,28 @@ def _fmt(v: Any) -> Any:
 
 
 def _report(summary: dict[str, Any], files: list[str]) -> str:
-    g = summary.get("with_gravity", {})
+    g = summary.get("with_gravity")
     lines = [
-        "# Lifting-ball reproduction",
+        "# Pick-up demonstration",
         "",
-        f"Jo & Ngu (2024), lifting-ball case: {summary['pressure_kpa']:g} kPa, RS {summary['spacing_mm']:g} mm, "
-        f"{summary['finger_model']} finger model. The paper reports that at 20 kPa and RS 30 mm the ball is lifted.",
+        f"The fingers close on the ball at {summary['pressure_kpa']:g} kPa, RS {summary['spacing_mm']:g} mm "
+        f"({summary['finger_model']} finger model), then the mount rises. The paper's own lifting-ball case, with "
+        "the mount fixed, is `softgrip lift`.",
         "",
-        "The paper's analysis is a static FEM case with no gravity load stated, and the FEM the fingers are "
-        "calibrated to has none either: under that load case the ball is carried by finger friction once the "
-        "fingers touch it. With gravity, what friction can carry is compared with the ball's weight below.",
-        "",
-        "| quantity | paper load case (no gravity) | with gravity |",
-        "| --- | --- | --- |",
     ]
-    for k, v in summary.items():
-        if k == "with_gravity":
-            continue
-        lines.append(f"| {k} | {_fmt(v)} | {_fmt(g.get(k, ''))} |")
-    for k in (
-        "ball_weight_n",
-        "grip_normal_force_n",
-        "friction_coefficient",
-        "grip_friction_capacity_n",
-        "liftable_mass_by_friction_kg",
-    ):
-        if k in g:
+    if g is None:
+        lines += [f"| quantity | {summary['load_case']} |", "| --- | --- |"]
+        lines += [f"| {k} | {_fmt(v)} |" for k, v in summary.items()]
+    else:
+        lines += [f"| quantity | {summary['load_case']} | {g['load_case']} |", "| --- | --- | --- |"]
+        for k, v in summary.items():
+            if k != "with_gravity":
+                lines.append(f"| {k} | {_fmt(v)} | {_fmt(g.get(k, ''))} |")
+        for k in sorted(set(g) - set(summary)):
             lines.append(f"| {k} | | {_fmt(g[k])} |")
     lines += ["", "![time series](lift_plots.png)", ""]
     if "lift.gif" in files:
-        lines += ["![run, paper load case](lift.gif)", ""]
+        lines += ["![run](lift.gif)", ""]
     return "\n".join(lines) + "\n"
 
 

@@ -80,6 +80,7 @@ class LiftConfig:
         sample_hz: rate of the time series and video frames (Hz).
         render: write the MP4/GIF (needs an offscreen GL backend).
         gravity: apply gravity (False: the paper's static load case, see the module docstring).
+        ball_density_kg_m3: the ball's density (kg/m^3); the paper's solid steel by default.
         width, height: size of each camera view in the video (pixels).
         cameras: named cameras tiled side by side.
     """
@@ -98,6 +99,7 @@ class LiftConfig:
     sample_hz: float = 25.0
     render: bool = True
     gravity: bool = True
+    ball_density_kg_m3: float = GripperGeometry().ball_density_kg_m3
     width: int = 640
     height: int = 480
     cameras: tuple[str, ...] = ("front", "closeup")
@@ -174,7 +176,7 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     """Run the scripted lift and measure it (renders frames when ``config.render``)."""
 
     t_wall = time.perf_counter()
-    gripper = GripperGeometry(radial_spacing_m=config.spacing_m)
+    gripper = GripperGeometry(radial_spacing_m=config.spacing_m, ball_density_kg_m3=config.ball_density_kg_m3)
     model = build_model(
         gripper, finger_model=config.finger_model, scene="lifting_ball", actuation=config.actuation_file
     )

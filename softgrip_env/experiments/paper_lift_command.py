@@ -1,10 +1,10 @@
 """``softgrip lift``: the paper's lifting-ball case (ball free on the plate, mount fixed), MuJoCo beside the FEM.
 
-Runs the case without gravity (the paper's static analysis, filmed) and with gravity, each
-beside the shipped FEM free-ball sweep of the matching load case, and writes ``lift.json``,
+Runs the case without gravity (the paper's static analysis, filmed) and with gravity, each beside
+the shipped FEM free-ball sweep of the matching load case, and writes ``lift.json``,
 ``lift_timeseries.csv``, ``lift_plots.png``, ``lift.mp4``/``lift.gif``, ``report.md`` and
-``manifest.json`` (:mod:`softgrip_env.experiments.free_ball_outputs`). The mount-raising run is
-``softgrip pick-up``.
+``manifest.json`` (:mod:`softgrip_env.experiments.free_ball_outputs`) as one output set. The
+mount-raising run is ``softgrip pick-up`` (:mod:`softgrip_env.experiments.lift_command`).
 """
 
 from __future__ import annotations
@@ -13,14 +13,29 @@ import argparse
 from pathlib import Path
 
 from softgrip_env import units
+from softgrip_env.cli_args import number, spacing_range_m
 from softgrip_env.experiments.free_ball import FreeBallConfig, reproduce_paper_lift
-from softgrip_env.experiments.free_ball_outputs import CASE_LABELS, write_paper_lift_outputs
+from softgrip_env.experiments.free_ball_outputs import CASE_LABELS, PAPER_LIFT_FILES, write_paper_lift_outputs
+from softgrip_env.experiments.lift_command import check_pressure_flag
+from softgrip_env.io_utils import OutputFolder
+from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 from softgrip_env.mjcf.finger_models import registry
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--pressure-kpa", type=float, default=20.0, help="chamber pressure (kPa; the paper's 20)")
-    parser.add_argument("--spacing-mm", type=float, default=30.0, help="radial spacing RS (mm; the paper's 30)")
+    lo_m, hi_m = spacing_range_m()
+    parser.add_argument(
+        "--pressure-kpa",
+        type=number(0.0, MAX_PRESSURE_LIMIT_PA / units.KPA, "kPa"),
+        default=20.0,
+        help="chamber pressure (kPa; the paper's 20), up to the actuation's max_pressure_pa",
+    )
+    parser.add_argument(
+        "--spacing-mm",
+        type=number(lo_m / units.MM, hi_m / units.MM, "mm", lo_open=True),
+        default=30.0,
+        help="radial spacing RS (mm; the paper's 30)",
+    )
     parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
@@ -28,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
+    check_pressure_flag("--pressure-kpa", args.pressure_kpa, args.actuation_file, args.finger_model)
     cfg = FreeBallConfig(
         pressure_pa=args.pressure_kpa * units.KPA,
         spacing_m=args.spacing_mm * units.MM,
@@ -35,9 +51,11 @@ def run_from_args(args: argparse.Namespace) -> int:
         actuation_file=args.actuation_file,
         render=not args.no_video,
     )
-    cmp = reproduce_paper_lift(cfg)
-    for p in write_paper_lift_outputs(cmp, args.out):
-        print(p)
+    with OutputFolder(args.out, PAPER_LIFT_FILES, command="softgrip lift") as stage:
+        cmp = reproduce_paper_lift(cfg)
+        names = [p.name for p in write_paper_lift_outputs(cmp, stage)]
+    for name in names:
+        print(Path(args.out) / name)
     for case, row in cmp.table().items():
         m, f = row["mujoco"], row["fem"]
         if f.get("available"):

@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 from softgrip_env import paths
+from softgrip_env.io_utils import check_writable_dir
 from softgrip_env.pipeline.assets import AssetsStage
 from softgrip_env.pipeline.fits import FitsStage, compare_fitted, fit_targets, refit
 from softgrip_env.pipeline.results import FemSummaryStage, ResultsStage
@@ -85,9 +86,17 @@ def run_from_args(args: argparse.Namespace) -> int:
         wanted = [s.strip() for s in args.only.split(",") if s.strip()]
         unknown = [w for w in wanted if w not in STAGE_NAMES]
         if unknown:
-            raise ValueError(f"--only={args.only!r} names unknown stages {unknown}: valid stages are {STAGE_NAMES}")
+            raise ValueError(
+                f"--only={args.only} names unknown stages {unknown}: valid stages are {', '.join(STAGE_NAMES)}"
+            )
         stages = [s for s in stages if s.name in wanted]
+    if args.root is not None and not (args.root / "calibration" / "fem_sweeps").is_dir():
+        raise ValueError(f"--root={args.root} is not a source tree: it has no calibration/fem_sweeps folder")
     tree = Tree(args.root.resolve() if args.root is not None else source_root(), run_fem=args.run_fem)
+    if not (args.dry_run or args.check):
+        for folder in (tree.calibration, tree.assets, tree.root / "docs"):
+            if folder.exists():
+                check_writable_dir(folder, "--root")
     items = run(tree, stages, make=not (args.dry_run or args.check))
     if args.check and (args.only is None or "fits" in args.only):
         items += reproduce_fits(tree)

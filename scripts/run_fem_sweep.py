@@ -5,6 +5,7 @@ shipped sets, or the coarse golden set that the tests re-run.
     python scripts/run_fem_sweep.py --shipped paper      # free, ball and free ball at RS 30/35/40
     python scripts/run_fem_sweep.py --shipped physical   # the same in calibration/fem_sweeps/physical
     python scripts/run_fem_sweep.py --golden             # tests/golden/fem (coarse mesh)
+    python scripts/run_fem_sweep.py --validation         # calibration/fem_sweeps/validation (no fit uses them)
 
 The paper's load case lives in ``calibration/fem_sweeps/`` (the files the fits and the study
 read), the physical one in ``calibration/fem_sweeps/physical/``.
@@ -25,7 +26,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "2")
 
 from softgrip_env.cli import run_guarded  # noqa: E402
 from softgrip_env.fem import sweep_command  # noqa: E402
-from softgrip_env.fem.shipped import GOLDEN, shipped_set  # noqa: E402
+from softgrip_env.fem.shipped import GOLDEN, VALIDATION, shipped_set  # noqa: E402
 
 SHIPPED_DIR = Path(__file__).resolve().parents[1] / "calibration" / "fem_sweeps"
 GOLDEN_DIR = Path(__file__).resolve().parents[1] / "tests" / "golden" / "fem"
@@ -54,6 +55,11 @@ def main(argv: list[str] | None = None) -> int:
         help="run one load case's seven shipped sweeps (5..60 kPa, default mesh) into calibration/fem_sweeps",
     )
     parser.add_argument("--golden", action="store_true", help="run the coarse golden set into tests/golden/fem")
+    parser.add_argument(
+        "--validation",
+        action="store_true",
+        help="run the sweeps no fit uses into calibration/fem_sweeps/validation (with --only: some of them)",
+    )
     parser.add_argument("--only", default=None, help="with --shipped: a comma list of file names to run")
     args = parser.parse_args(argv)
     status = 0
@@ -61,9 +67,14 @@ def main(argv: list[str] | None = None) -> int:
         for spec in GOLDEN:
             status = max(status, _run(args, spec, GOLDEN_DIR / spec.golden_name))
         return status
+    only = None if args.only is None else set(args.only.split(","))
+    if args.validation:
+        for spec in VALIDATION:
+            if only is None or spec.golden_name in only:
+                status = max(status, _run(args, spec, SHIPPED_DIR / "validation" / spec.golden_name))
+        return status
     if args.shipped is None:
         return sweep_command.run_from_args(args)
-    only = None if args.only is None else set(args.only.split(","))
     for spec in shipped_set(args.shipped):
         if only is None or spec.file_name in only:
             status = max(status, _run(args, spec, shipped_dir(args.shipped) / spec.file_name))

@@ -4,6 +4,7 @@ the tests that check them agree.
 * ``calibration/fem_sweeps/``: the paper's load case, and ``calibration/fem_sweeps/physical/``
   the physical one (:data:`softgrip_env.fem.sweep.LOAD_CASES`): free bending, the static ball
   and the free ball at RS 30 / 35 / 40 mm, 5..60 kPa in 5 kPa steps, default mesh.
+* ``calibration/fem_sweeps/validation/``: sweeps no fit uses (:data:`VALIDATION`);
 * ``tests/golden/fem/``: a few coarse-mesh sweeps of both load cases that the test suite runs
   again with the current code and compares to 1e-6 relative, so FEM code cannot drift from
   the shipped data unnoticed.
@@ -68,6 +69,14 @@ def shipped_set(load_case: str) -> tuple[SweepSpec, ...]:
     specs += [SweepSpec(load_case, rs, "free") for rs in (30.0, 35.0, 40.0)]
     return tuple(specs)
 
+
+VALIDATION = (
+    SweepSpec("paper", 33.0),
+    SweepSpec("paper", 45.0),
+)
+"""Sweeps that no fit uses, for validating the fitted fingers out of sample: the static ball at
+RS 33 and 45 mm (between and beyond the fitted 30/35/40 mm), the paper's load case, 5..60 kPa,
+default mesh. In ``calibration/fem_sweeps/validation/`` under their :attr:`SweepSpec.golden_name`."""
 
 GOLDEN = (
     SweepSpec("paper", None, pressures_kpa=(10.0, 30.0), mesh="coarse"),

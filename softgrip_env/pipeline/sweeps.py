@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from softgrip_env.fem.shipped import SweepSpec, shipped_set
+from softgrip_env.fem.shipped import VALIDATION, SweepSpec, shipped_set
 from softgrip_env.pipeline.runner import CURRENT, MISSING, STALE, Item, Tree
 
 LOAD_CASE_FOLDERS = {"paper": "", "physical": "physical"}
@@ -22,12 +22,14 @@ LOAD_CASE_FOLDERS = {"paper": "", "physical": "physical"}
 
 def sweep_path(tree: Tree, spec: SweepSpec) -> Path:
     """Where ``spec``'s shipped CSV lives."""
+    if spec in VALIDATION:
+        return tree.sweeps / "validation" / spec.golden_name
     return tree.sweeps / LOAD_CASE_FOLDERS[spec.load_case] / spec.file_name
 
 
 def shipped_specs() -> tuple[SweepSpec, ...]:
-    """Every shipped sweep, paper's case first."""
-    return tuple(s for lc in LOAD_CASE_FOLDERS for s in shipped_set(lc))
+    """Every shipped sweep: the paper's case, the physical one, then the validation sweeps."""
+    return tuple(s for lc in LOAD_CASE_FOLDERS for s in shipped_set(lc)) + VALIDATION
 
 
 class SweepsStage:

@@ -54,6 +54,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "parametric studies: static-ball (36 cases), lift-map",
     ),
     "calibrate": ("softgrip_env.calibration.command", "fit ActuationParams to FEM sweep files"),
+    "validate": (
+        "softgrip_env.experiments.validate_command",
+        "the fitted fingers against FEM cases no fit used (report, plot, JSON)",
+    ),
     "rebuild": (
         "softgrip_env.pipeline.command",
         "regenerate the data derived from the FEM (fits, assets, task constants, result pages) where stale",

@@ -61,6 +61,10 @@ CASES = [
     (["pick-up", "--ball-density-kg-m3", "nan"], ["--ball-density-kg-m3", "nan"], 2),
     (["pick-up", "--out", "{under}"], ["{file}", "is a file"], 1),
     (["pick-up", "--out", "{foreign}"], ["--out", "notes.txt"], 2),
+    # validate
+    (["validate", "--out", "{under}"], ["{file}", "is a file"], 1),
+    (["validate", "--out", "{foreign}"], ["--out", "notes.txt"], 2),
+    (["validate", "--in-sample", "yes"], ["yes"], 2),
     # rebuild
     (["rebuild", "--only", "fitz"], ["--only", "fitz", "sweeps, fits"], 2),
     (["rebuild", "--root", "{file}"], ["--root", "{file}"], 2),

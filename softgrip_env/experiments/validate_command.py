@@ -1,0 +1,40 @@
+"""``softgrip validate``: the fitted fingers against FEM cases no fit used (JSON, CSV, plot, report).
+
+Writes ``validation.json`` (every case, finger model, measure and threshold), ``validation.csv``
+(the curves), ``validation.png`` and ``report.md`` (:mod:`softgrip_env.experiments.validation`),
+with ``manifest.json``, as one output set. ``--in-sample`` adds the fitted static-ball sweeps.
+Exit status 0 whether or not the thresholds hold: the report says which do.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from softgrip_env.experiments.manifest import write_manifest
+from softgrip_env.experiments.validation import plot_validation, report_markdown, run_validation, validation_csv
+from softgrip_env.io_utils import OutputFolder, atomic_write_json, atomic_write_text
+
+VALIDATION_FILES = ("validation.json", "validation.csv", "validation.png", "report.md", "manifest.json")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--in-sample", action="store_true", help="also compare on the sweeps the fits used")
+    parser.add_argument("--out", type=Path, default=Path("outputs/validate"), help="output folder")
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    with OutputFolder(args.out, VALIDATION_FILES, command="softgrip validate") as stage:
+        t0 = time.perf_counter()
+        result = run_validation(in_sample=args.in_sample)
+        atomic_write_json(stage / "validation.json", result)
+        atomic_write_text(stage / "validation.csv", validation_csv(result))
+        if result["cases"]:
+            plot_validation(result, stage / "validation.png")
+        report = report_markdown(result)
+        atomic_write_text(stage / "report.md", report)
+        files = [p.name for p in stage.iterdir()] + ["manifest.json"]
+        write_manifest(stage, "validation", {"in_sample": args.in_sample}, time.perf_counter() - t0, files)
+    print(report, end="")
+    return 0

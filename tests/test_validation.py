@@ -1,0 +1,58 @@
+"""``softgrip validate``: the fitted fingers against FEM cases, with the issue's thresholds.
+
+Cost: about 10 s (the in-sample comparison of both models at three spacings).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from softgrip_env.cli import main
+from softgrip_env.experiments.validation import ONSET_TOL_PA, fem_onset_pa, run_validation
+
+
+def test_the_fem_onset_of_a_force_growing_linearly_past_it_is_recovered_inside_its_bracket():
+    """A contact force that grows linearly from an onset between two 5 kPa rows gives that onset back
+    (to round-off), not the bracket's upper end."""
+    p = np.arange(5e3, 60e3 + 1, 5e3)
+    onset = 17.3e3
+    force = np.maximum(0.0, 0.02e-3 * (p - onset))
+    assert fem_onset_pa(p, force) == pytest.approx(onset, abs=1e-6)
+
+
+def test_an_onset_estimate_outside_its_bracket_is_clipped_to_it():
+    """A force that jumps at first contact (the line through the first two rows reaches zero below
+    the last row without contact) is put at the bracket's lower end, never outside it."""
+    p = np.array([5e3, 10e3, 15e3, 20e3])
+    force = np.array([0.0, 0.0, 0.5, 0.6])
+    assert fem_onset_pa(p, force) == 10e3
+    assert fem_onset_pa(p, np.zeros(4)) is None
+
+
+@pytest.fixture(scope="module")
+def in_sample():
+    return run_validation(in_sample=True)
+
+
+def test_both_fits_find_the_contact_onset_of_the_sweeps_they_were_fitted_to_within_2_5_kpa(in_sample):
+    """The onsets estimated from the FEM's 5 kPa rows and the fitted fingers' 0.5 kPa staircase agree
+    within the validation threshold at RS 30, 35 and 40 mm, for chain and rod."""
+    rows = [r for r in in_sample["cases"] if r["in_sample"]]
+    assert {r["finger_model"] for r in rows} == {"chain", "rod"} and len(rows) == 6
+    for r in rows:
+        assert r["onset"]["pass"], r["onset"]
+        assert abs(r["onset"]["model_kpa"] - r["onset"]["fem_kpa"]) <= ONSET_TOL_PA / 1e3
+
+
+def test_softgrip_validate_writes_its_report_and_names_the_sweeps_it_lacks(tmp_path, capsys):
+    assert main(["validate", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "validation.json").read_text())
+    report = (tmp_path / "report.md").read_text()
+    for name in doc["missing_sweeps"]:
+        assert name in report
+    assert sorted(json.loads((tmp_path / "manifest.json").read_text())["files"]) == sorted(
+        p.name for p in tmp_path.iterdir()
+    )

@@ -29,6 +29,15 @@ point in the box, the softest finger with the largest gain included, has a finit
 outside its box is clipped into it with a ``RuntimeWarning``, and recorded in
 :attr:`FitResult.start_clipped`.
 
+Refusals
+--------
+:func:`fit_actuation` raises :class:`CalibrationRefused` (a ``ValueError``), before any file can
+be written, for data it cannot fit honestly: a sweep whose pressures lie outside the actuation
+range ``(0, max_pressure_pa]`` of the model being fitted (the commands would be clamped to the
+maximum: a sweep written in Pa where kPa are meant does that), fewer pressure points than fitted
+parameters, and a simulation that diverges at the start or at the end of the fit (MuJoCo resets a
+diverged simulation to rest, which gives finite residuals that look like a fit).
+
 Each residual evaluation runs all the needed simulations at once in one ``mujoco.batch.Batch``
 whose simulations each get their own ``MjModel`` (``set_models``): the axis depth, and for the
 rod the stiffness (its Young's modulus), change the model's structure and need a new build,
@@ -39,8 +48,10 @@ written into copies of the built model.
 from __future__ import annotations
 
 import copy
+import functools
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -49,11 +60,14 @@ import mujoco
 import numpy as np
 from mujoco import minimize
 
+from softgrip_env import units
 from softgrip_env.calibration.data import Sweep
+from softgrip_env.checks import InvalidTypeError, check_int, check_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
 from softgrip_env.mjcf.builder import build_model
+from softgrip_env.mjcf.control import SimulationUnstable
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
 from softgrip_env.mjcf.staircase import pressure_staircase
@@ -86,6 +100,10 @@ _BOUNDS = {
 }
 _ABS_SCALE = {"neutral_axis_depth_m": 1e-3}
 """Unit of the normalised "abs" parameters (SI): the depth is fitted in mm."""
+
+
+class CalibrationRefused(ValueError):
+    """The sweeps cannot be fitted honestly (see the module docstring); nothing was written."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -134,8 +152,35 @@ class FitConfig:
     gripper: GripperGeometry | None = None
 
     def __post_init__(self) -> None:
+        registry.check_name(self.finger_model)
+        if isinstance(self.fit_fields, str) or not all(isinstance(f, str) for f in self.fit_fields):
+            raise InvalidTypeError(f"fit_fields={self.fit_fields!r} is invalid: it must be a tuple of field names")
         if not self.fit_fields:
             object.__setattr__(self, "fit_fields", registry.get(self.finger_model).fit_fields)
+        fields_ = tuple(self.fit_fields)
+        unknown = [f for f in fields_ if f not in _BOUNDS]
+        if unknown or len(set(fields_)) != len(fields_):
+            raise ValueError(
+                f"fit_fields={fields_!r} is invalid: valid values are distinct names among {sorted(_BOUNDS)}"
+            )
+        object.__setattr__(self, "fit_fields", fields_)
+
+        def put(name: str, value: float | int) -> None:
+            object.__setattr__(self, name, value)
+
+        put("hold_s", check_real("hold_s", self.hold_s, 0.0, 10.0, lo_open=True, unit="s"))
+        for name in ("force_weight", "free_tip_weight", "clearance_weight"):
+            put(name, check_real(name, getattr(self, name), 0.0, 1e6))
+        put(
+            "force_scale_fraction",
+            check_real("force_scale_fraction", self.force_scale_fraction, 0.0, 1.0, lo_open=True),
+        )
+        put("min_clearance_m", check_real("min_clearance_m", self.min_clearance_m, 0.0, 0.01, unit="m"))
+        put("max_iter", check_int("max_iter", self.max_iter, 0, 10_000))
+        put("xtol", check_real("xtol", self.xtol, 0.0, 1.0, lo_open=True))
+        put("fd_step", check_real("fd_step", self.fd_step, 0.0, 0.1, lo_open=True))
+        if self.gripper is not None and not isinstance(self.gripper, GripperGeometry):
+            raise InvalidTypeError(f"gripper={self.gripper!r} is invalid: it must be a GripperGeometry or None")
 
 
 @dataclass
@@ -239,22 +284,36 @@ class SweepSimulator:
             out.append(mc)
         return out
 
-    def run(self, param_sets: list[ActuationParams]) -> list[list[SimulatedSweep]]:
+    def run(
+        self, param_sets: list[ActuationParams], *, describe: Callable[[int, int, float], str] | None = None
+    ) -> list[list[SimulatedSweep]]:
         """Simulate every case for every parameter set: ``result[k][c]`` for set k, case c.
 
         One batch per case (the models of a batch must share a layout); its simulations are the
         parameter sets.
+
+        Args:
+            param_sets: the parameter sets.
+            describe: ``(set k, case c, pressure in Pa) -> text`` for the message of a diverged
+                simulation, which then raises :class:`~softgrip_env.mjcf.control.SimulationUnstable`;
+                None: a diverged simulation runs on (a fit's trial point gets large residuals).
         """
         per_set = [self._models(p) for p in param_sets]
         out: list[list[SimulatedSweep]] = [[] for _ in param_sets]
         for c, case in enumerate(self.cases):
-            tips, forces, clear = self._run_case([models[c] for models in per_set], np.asarray(case.pressure_pa, float))
+            case_text = None if describe is None else functools.partial(_describe_case, describe, c)
+            tips, forces, clear = self._run_case(
+                [models[c] for models in per_set], np.asarray(case.pressure_pa, float), case_text
+            )
             for k in range(len(param_sets)):
                 out[k].append(SimulatedSweep(tip_disp_m=tips[k], contact_force_n=forces[k], clearance_m=clear[k]))
         return out
 
     def _run_case(
-        self, models: list[mujoco.MjModel], pressures_pa: np.ndarray
+        self,
+        models: list[mujoco.MjModel],
+        pressures_pa: np.ndarray,
+        describe: Callable[[int, float], str] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q = GripperQueries(models[0])
         tip_id = q.tip_site_ids[0]
@@ -269,6 +328,7 @@ class SweepSimulator:
             pressures_pa,
             hold_s=self.hold_s,
             nthread=self.nthread,
+            describe=describe,
             on_rest=lambda state: rest.append(np.array(state.site_xpos[:, tip_id, :])),
         )
         for level in steps:
@@ -279,6 +339,56 @@ class SweepSimulator:
                 forces[:, j] = q.net_contact_forces_n(sd)[:, 0]
                 clearance[:, j] = q.clearance_m(sd)[:, 0]
         return tips, forces, clearance
+
+
+def _describe_case(describe: Callable[[int, int, float], str], case: int, k: int, pressure_pa: float) -> str:
+    return describe(k, case, pressure_pa)
+
+
+def check_fittable(sweeps: list[Sweep], initial: ActuationParams, fit_fields: tuple[str, ...]) -> None:
+    """Refuse sweeps that cannot be fitted honestly with ``initial``'s actuation range.
+
+    Raises:
+        CalibrationRefused: no sweep; a pressure outside ``(0, initial.max_pressure_pa]`` (the
+            commands would be clamped: the usual cause is a sweep written in Pa where kPa are
+            meant); fewer pressure points (rows above 0 Pa) than ``fit_fields``.
+    """
+    if not sweeps:
+        raise CalibrationRefused("no sweep to fit: give at least one free or ball sweep")
+    p_max = initial.max_pressure_pa
+    for s in sweeps:
+        top = float(np.max(s.pressure_pa))
+        if top > p_max:
+            hint = (
+                f"; at {top / p_max:.3g} times the maximum, was the pressure_kpa column written in Pa?"
+                if top > 100 * p_max
+                else ""
+            )
+            raise CalibrationRefused(
+                f"sweep {s.path.name}: pressures up to {top / units.KPA:g} kPa lie outside the actuation range "
+                f"(0, {p_max / units.KPA:g}] kPa of the model fitted (max_pressure_pa={p_max!r}): every command "
+                f"above it would be clamped to {p_max / units.KPA:g} kPa{hint}"
+            )
+    n_points = sum(int(np.count_nonzero(s.pressure_pa > 0)) for s in sweeps)
+    if n_points < len(fit_fields):
+        raise CalibrationRefused(
+            f"{n_points} pressure point(s) above 0 kPa in {len(sweeps)} sweep(s) cannot fit {len(fit_fields)} "
+            f"parameters {list(fit_fields)}: give at least {len(fit_fields)} points, or fit fewer fields"
+        )
+
+
+def _check_stable(sim: SweepSimulator, sweeps: list[Sweep], params: ActuationParams, when: str) -> list[SimulatedSweep]:
+    """``sim.run([params])[0]``, raising :class:`CalibrationRefused` if a simulation diverged."""
+
+    def describe(k: int, c: int, pressure_pa: float) -> str:
+        return f"the sweep {sweeps[c].path.name} at {pressure_pa / units.KPA:g} kPa"
+
+    try:
+        return sim.run([params], describe=describe)[0]
+    except SimulationUnstable as exc:
+        raise CalibrationRefused(
+            f"the {params.finger_model} model {when} does not give a usable fit: {exc}; nothing was written"
+        ) from exc
 
 
 def _residual_scales(sweeps: list[Sweep], cfg: FitConfig) -> tuple[float, float]:
@@ -374,23 +484,25 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
 
     Returns:
         A :class:`FitResult`.
+
+    Raises:
+        CalibrationRefused: sweeps that cannot be fitted honestly (:func:`check_fittable`), or a
+            simulation that diverges at the initial or at the fitted parameters.
     """
     if initial.finger_model != cfg.finger_model:
         raise ValueError(
             f"initial.finger_model={initial.finger_model!r} differs from cfg.finger_model={cfg.finger_model!r}"
         )
-    unknown = [f for f in cfg.fit_fields if f not in _BOUNDS]
-    if unknown:
-        raise ValueError(f"fit_fields {unknown} cannot be fitted; valid fields are {sorted(_BOUNDS)}")
-    t0 = time.perf_counter()
     fields_ = tuple(cfg.fit_fields)
+    check_fittable(sweeps, initial, fields_)
+    t0 = time.perf_counter()
     sim = SweepSimulator(
         cfg.finger_model,
         [SweepCase(spacing_m=s.spacing_m, pressure_pa=s.pressure_pa) for s in sweeps],
         hold_s=cfg.hold_s,
         gripper=cfg.gripper,
     )
-    r0 = residual_vector(sweeps, sim.run([initial])[0], cfg)
+    r0 = residual_vector(sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg)
     current = initial
     trace: list[dict[str, Any]] = []
     clipped: list[dict[str, Any]] = []
@@ -422,7 +534,7 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
     params, t3, c3 = _least_squares(sweeps, sim, cfg, fields_, current, progress)
     trace += t3
     clipped += c3
-    final = sim.run([params])[0]
+    final = _check_stable(sim, sweeps, params, "at the fitted parameters")
     r = residual_vector(sweeps, final, cfg)
     return FitResult(
         params=params,

@@ -43,9 +43,12 @@ stretching the distal cap along ``s`` (:meth:`FingerGeometry.morph_s`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from softgrip_env import ranges
+from softgrip_env.checks import check_int, check_real, fmt, range_text
 
 OUTSIDE = 0
 """Cell label: outside the finger (including the open gaps between ribs)."""
@@ -55,9 +58,16 @@ CAVITY = 2
 """Cell label: the closed pressurised chamber (rib chambers and connecting tunnel)."""
 
 
-def _check_positive(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}={value!r} is invalid: it must be a finite number > 0")
+_FEATURE_FIELDS = (
+    "wall_thickness_m",
+    "base_thickness_m",
+    "rib_chamber_length_m",
+    "rib_gap_m",
+    "proximal_cap_m",
+    "tunnel_width_m",
+    "tunnel_height_m",
+)
+"""The sizes of a finger's parts (m), each in :data:`softgrip_env.ranges.FINGER_FEATURE_M`."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -93,46 +103,77 @@ class FingerGeometry:
     tunnel_height_m: float = 0.002
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            if f.name == "n_ribs":
-                continue
-            _check_positive(f.name, getattr(self, f.name))
-        if not (isinstance(self.n_ribs, int) and not isinstance(self.n_ribs, bool) and self.n_ribs >= 1):
-            raise ValueError(f"n_ribs={self.n_ribs!r} is invalid: it must be an integer >= 1")
-        t = self.wall_thickness_m
-        if not 2 * t < self.width_m:
+        # Each field against its physical range (softgrip_env.ranges), stored as a plain float/int,
+        # then against the fields it depends on, in an order that keeps every range non-empty.
+        def put(name: str, value: float | int) -> None:
+            object.__setattr__(self, name, value)
+
+        put("length_m", ranges.FINGER_LENGTH_M.check("length_m", self.length_m))
+        for name in ("width_m", "height_m"):
+            put(name, ranges.FINGER_SECTION_M.check(name, getattr(self, name)))
+        put("tip_arc_radius_m", ranges.TIP_ARC_RADIUS_M.check("tip_arc_radius_m", self.tip_arc_radius_m))
+        for name in _FEATURE_FIELDS:
+            put(name, ranges.FINGER_FEATURE_M.check(name, getattr(self, name)))
+        put("n_ribs", check_int("n_ribs", self.n_ribs, *ranges.N_RIBS))
+        w, h, t = self.width_m, self.height_m, self.wall_thickness_m
+        # across the width: two side walls, the two tunnel walls and a tunnel; over the height:
+        # the base, the tunnel, its roof and the chamber roof
+        ranges.FINGER_FEATURE_M.check(
+            "wall_thickness_m",
+            t,
+            hi=min(w / 4, h / 2),
+            reason=f"four walls must leave room for the tunnel across width_m={w!r} and two for the base "
+            f"and the tunnel over height_m={h!r}",
+        )
+        ranges.FINGER_FEATURE_M.check(
+            "base_thickness_m",
+            self.base_thickness_m,
+            hi=h - 2 * t,
+            reason=f"it must leave room for the tunnel and two walls of wall_thickness_m={t!r} under height_m={h!r}",
+        )
+        ranges.FINGER_FEATURE_M.check(
+            "tunnel_width_m",
+            self.tunnel_width_m,
+            hi=self.chamber_width_m - 2 * t,
+            hi_open=False,
+            reason=f"the tunnel and its walls must fit in the chamber width, width_m={w!r} less two walls",
+        )
+        ranges.FINGER_FEATURE_M.check(
+            "tunnel_height_m",
+            self.tunnel_height_m,
+            hi=self.chamber_height_m - t,
+            hi_open=False,
+            reason=f"the tunnel and its roof must fit under the chamber roof: height_m={h!r} less "
+            f"base_thickness_m={self.base_thickness_m!r} and two walls",
+        )
+        r = self.tip_arc_radius_m
+        if not r >= h / 2:
             raise ValueError(
-                f"wall_thickness_m={t} leaves no chamber across width_m={self.width_m}: "
-                f"valid range is (0, {self.width_m / 2})"
-            )
-        if not self.base_thickness_m + t < self.height_m:
-            raise ValueError(
-                f"base_thickness_m={self.base_thickness_m} plus wall_thickness_m={t} leaves no chamber "
-                f"height: valid range of base_thickness_m is (0, {self.height_m - t})"
-            )
-        if not self.tunnel_width_m + 2 * t <= self.chamber_width_m:
-            raise ValueError(
-                f"tunnel_width_m={self.tunnel_width_m} does not fit in the chamber with its walls: valid "
-                f"range is (0, {self.chamber_width_m - 2 * t}]"
-            )
-        if not self.tunnel_height_m + t <= self.chamber_height_m:
-            raise ValueError(
-                f"tunnel_height_m={self.tunnel_height_m} does not fit under the chamber roof: valid "
-                f"range is (0, {self.chamber_height_m - t}]"
-            )
-        if not self.tip_arc_radius_m >= self.height_m / 2:
-            raise ValueError(
-                f"tip_arc_radius_m={self.tip_arc_radius_m} is smaller than half the height: valid range "
-                f"is [{self.height_m / 2}, inf)"
+                f"tip_arc_radius_m={r!r} is smaller than half of height_m={h!r}: valid range of tip_arc_radius_m "
+                f"is {range_text(h / 2, ranges.TIP_ARC_RADIUS_M.hi, unit='m')} for this height, or lower "
+                f"height_m to at most {fmt(2 * r)} m for this radius"
             )
         if not self.distal_cap_start_m < self.tip_end_s_m(0.0):
-            longest = (
-                self.tip_end_s_m(0.0) - self.proximal_cap_m - (self.n_ribs - 1) * self.rib_gap_m
-            ) / self.n_ribs - 2 * t
+            # room left for the ribs along the strain-limiting face (h = 0), where the arc cuts deepest
+            sag = self.length_m - self.tip_end_s_m(0.0)
+            need = self.distal_cap_start_m + sag
+            room = self.tip_end_s_m(0.0) - self.proximal_cap_m
+            longest = (room - (self.n_ribs - 1) * self.rib_gap_m) / self.n_ribs - 2 * t
+            most_ribs = math.ceil((room + self.rib_gap_m) / self.rib_pitch_m) - 1
+            options = []
+            if need < ranges.FINGER_LENGTH_M.hi:
+                options.append(f"length_m {range_text(need, ranges.FINGER_LENGTH_M.hi, lo_open=True, unit='m')}")
+            if longest > 0:
+                options.append(f"rib_chamber_length_m {range_text(0.0, longest, lo_open=True, hi_open=True, unit='m')}")
+            if most_ribs >= 1:
+                options.append(f"n_ribs integers 1..{most_ribs}")
+            if not options:
+                options.append("none; make proximal_cap_m, rib_gap_m or wall_thickness_m smaller")
             raise ValueError(
-                f"the ribs do not fit in length_m={self.length_m}: rib_chamber_length_m="
-                f"{self.rib_chamber_length_m} with n_ribs={self.n_ribs} needs a valid range of "
-                f"(0, {max(longest, 0.0):.6g})"
+                f"the ribs do not fit in length_m={self.length_m!r}: n_ribs={self.n_ribs} ribs of "
+                f"rib_chamber_length_m={self.rib_chamber_length_m!r} with wall_thickness_m={t!r}, "
+                f"rib_gap_m={self.rib_gap_m!r}, proximal_cap_m={self.proximal_cap_m!r} and the tip arc need "
+                f"length_m > {fmt(need)} m; valid ranges with the other fields kept: " + ", or ".join(options)
             )
 
     # ------------------------------------------------------------------ derived sizes
@@ -294,7 +335,7 @@ class FingerGeometry:
         if max_cell_m is not None:
             sizes = (max_cell_m,) * 3 if np.ndim(max_cell_m) == 0 else tuple(max_cell_m)
             for i, size in enumerate(sizes):
-                _check_positive("max_cell_m", size)
+                check_real("max_cell_m", size, 0.0, lo_open=True, unit="m")
                 lines[i] = refine_lines(lines[i], size)
         s, y, h = lines
         sc, yc, hc = np.meshgrid(0.5 * (s[1:] + s[:-1]), 0.5 * (y[1:] + y[:-1]), 0.5 * (h[1:] + h[:-1]), indexing="ij")

@@ -15,11 +15,13 @@ are reproduced (``calibration/README.md``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from softgrip_env.geometry.finger import FingerGeometry, _check_positive
+from softgrip_env import ranges
+from softgrip_env.checks import check_int, fmt, range_text
+from softgrip_env.geometry.finger import FingerGeometry
 
 STEEL_DENSITY_KG_M3 = 7850.0
 """Structural steel, as in the paper's ball (Ansys library value)."""
@@ -57,42 +59,58 @@ class GripperGeometry:
     base_plate_half_size_m: float = 0.10
 
     def __post_init__(self) -> None:
+        # Each field against its physical range (softgrip_env.ranges), stored as a plain float/int,
+        # then against the fields it depends on.
         if not isinstance(self.finger, FingerGeometry):
             raise ValueError(f"finger={self.finger!r} is invalid: it must be a FingerGeometry")
-        for f in fields(self):
-            if f.name in ("finger", "n_fingers"):
-                continue
-            _check_positive(f.name, getattr(self, f.name))
-        if not (isinstance(self.n_fingers, int) and not isinstance(self.n_fingers, bool) and 2 <= self.n_fingers <= 8):
-            raise ValueError(f"n_fingers={self.n_fingers!r} is invalid: valid range is integers 2..8")
-        if not self.radial_spacing_m > self.ball_radius_m:
-            raise ValueError(
-                f"radial_spacing_m={self.radial_spacing_m} is at or below the ball radius: valid range is "
-                f"({self.ball_radius_m}, inf)"
-            )
+
+        def put(name: str, value: float | int) -> None:
+            object.__setattr__(self, name, value)
+
+        put("n_fingers", check_int("n_fingers", self.n_fingers, 2, 8))
+        for name in ("radial_spacing_m", "ball_diameter_m", "ball_center_depth_m"):
+            put(name, ranges.GRIPPER_SIZE_M.check(name, getattr(self, name)))
+        put("ball_density_kg_m3", ranges.BALL_DENSITY_KG_M3.check("ball_density_kg_m3", self.ball_density_kg_m3))
+        for name in ("mount_height_m", "mount_thickness_m", "base_plate_thickness_m", "base_plate_half_size_m"):
+            put(name, ranges.SCENE_SIZE_M.check(name, getattr(self, name)))
+        r_ball = self.ball_radius_m
         # Neighbouring fingers overlap when their inner-face corners, at half-width w/2 and
         # radius RS, subtend more than the angular pitch.
         min_rs = self.finger.width_m / 2 / math.tan(math.pi / self.n_fingers)
         if not self.radial_spacing_m > min_rs:
             raise ValueError(
-                f"radial_spacing_m={self.radial_spacing_m} makes neighbouring fingers overlap: valid range is "
-                f"({min_rs:.6g}, inf) for n_fingers={self.n_fingers} and width_m={self.finger.width_m}"
+                f"radial_spacing_m={self.radial_spacing_m!r} makes neighbouring fingers overlap: valid range is "
+                f"{range_text(min_rs, ranges.GRIPPER_SIZE_M.hi, lo_open=True, unit='m')} for "
+                f"n_fingers={self.n_fingers} and width_m={self.finger.width_m!r}"
             )
-        if not self.base_plate_half_size_m > self.ball_radius_m:
+        if not self.radial_spacing_m > r_ball:
             raise ValueError(
-                f"base_plate_half_size_m={self.base_plate_half_size_m} is smaller than the ball radius: "
-                f"valid range is ({self.ball_radius_m}, inf)"
+                f"radial_spacing_m={self.radial_spacing_m!r} is at or below the ball radius: valid range is "
+                f"{range_text(r_ball, ranges.GRIPPER_SIZE_M.hi, lo_open=True, unit='m')} for "
+                f"ball_diameter_m={self.ball_diameter_m!r}, or a ball_diameter_m below "
+                f"{fmt(2 * self.radial_spacing_m)} m"
             )
-        if not self.ball_center_depth_m > self.ball_radius_m:
+        if not self.base_plate_half_size_m > r_ball:
             raise ValueError(
-                f"ball_center_depth_m={self.ball_center_depth_m} puts the ball into the mounting plate: valid "
-                f"range is ({self.ball_radius_m}, inf)"
+                f"base_plate_half_size_m={self.base_plate_half_size_m!r} is smaller than the ball radius: "
+                f"valid range is {range_text(r_ball, ranges.SCENE_SIZE_M.hi, lo_open=True, unit='m')} for "
+                f"ball_diameter_m={self.ball_diameter_m!r}"
             )
-        if not self.ball_center_depth_m + self.ball_radius_m + self.base_plate_thickness_m < self.mount_height_m:
+        deepest = self.mount_height_m - r_ball - self.base_plate_thickness_m
+        if not deepest > r_ball:
             raise ValueError(
-                f"ball_center_depth_m={self.ball_center_depth_m} puts the base plate below the world floor: "
-                f"valid range is ({self.ball_radius_m}, "
-                f"{self.mount_height_m - self.ball_radius_m - self.base_plate_thickness_m:.6g})"
+                f"mount_height_m={self.mount_height_m!r} leaves no room under the mounting plate for the ball "
+                f"(ball_diameter_m={self.ball_diameter_m!r}) on the base plate (base_plate_thickness_m="
+                f"{self.base_plate_thickness_m!r}): valid range of mount_height_m is "
+                f"{range_text(2 * r_ball + self.base_plate_thickness_m, ranges.SCENE_SIZE_M.hi, lo_open=True)} m"
+            )
+        if not r_ball < self.ball_center_depth_m < deepest:
+            where = "into the mounting plate" if self.ball_center_depth_m <= r_ball else "below the world floor"
+            raise ValueError(
+                f"ball_center_depth_m={self.ball_center_depth_m!r} puts the ball {where}: valid range is "
+                f"{range_text(r_ball, deepest, lo_open=True, hi_open=True, unit='m')} for "
+                f"ball_diameter_m={self.ball_diameter_m!r}, mount_height_m={self.mount_height_m!r} and "
+                f"base_plate_thickness_m={self.base_plate_thickness_m!r}"
             )
 
     # ------------------------------------------------------------------ derived

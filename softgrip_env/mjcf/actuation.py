@@ -48,12 +48,12 @@ Default values: a physical estimate, before calibration
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from softgrip_env import paths
+from softgrip_env.checks import InvalidTypeError, check_real
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.mjcf.finger_models import registry
 
@@ -74,18 +74,30 @@ MAX_MOMENT_GAIN_PER_RAD_M3 = 1e-3
 ``moment_per_pressure_m3``; the pole check (module docstring) bounds it tighter from above."""
 
 
-def _finite(name: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    ok = isinstance(value, int | float) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        bracket = "(" if lo_open else "["
-        raise ValueError(f"{name}={value!r} is invalid: valid range is {bracket}{lo}, {hi}]")
+_FIELD_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "bending_stiffness_n_m2": (0.0, 100.0, "N m^2", True),
+    "moment_per_pressure_m3": (0.0, 1e-3, "m^3", True),
+    "moment_gain_per_rad_m3": (-MAX_MOMENT_GAIN_PER_RAD_M3, MAX_MOMENT_GAIN_PER_RAD_M3, "m^3/rad", False),
+    "pressure_time_constant_s": (0.0, 10.0, "s", True),
+    "damping_ratio": (0.0, 10.0, "", False),
+    "neutral_axis_depth_m": (0.0, 0.025, "m", False),
+    "contact_timeconst_s": (0.0, 1.0, "s", True),
+    "contact_dampratio": (0.0, 10.0, "", True),
+    "contact_dmin": (0.0, 1.0, "", True),
+    "contact_dmax": (0.0, 1.0, "", False),
+    "contact_width_m": (0.0, 0.1, "m", True),
+    "friction": (0.0, 5.0, "", True),
+    "max_pressure_pa": (0.0, MAX_PRESSURE_LIMIT_PA, "Pa", True),
+}
+"""Valid range of each numeric ``ActuationParams`` field: (lo, hi, unit, lo excluded). The upper
+bounds are plausibility bounds ten or more times beyond any fitted value; ``max_pressure_pa`` is
+bounded by :data:`MAX_PRESSURE_LIMIT_PA`, so a pressure in kPa or a Pa value meant as kPa is caught."""
 
 
 def moment_gain_pole_per_rad_m3(bending_stiffness_n_m2: float, finger_length_m: float, max_pressure_pa: float) -> float:
     """``moment_gain_per_rad_m3`` at which the affine gain diverges at full pressure (m^3/rad):
     ``bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)`` (module docstring)."""
-    _finite("finger_length_m", finger_length_m, 0.0, math.inf, lo_open=True)
+    check_real("finger_length_m", finger_length_m, 0.0, lo_open=True, unit="m")
     return bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)
 
 
@@ -130,20 +142,14 @@ class ActuationParams:
 
     def __post_init__(self) -> None:
         registry.check_name(self.finger_model)
-        _finite("bending_stiffness_n_m2", self.bending_stiffness_n_m2, 0.0, 100.0, lo_open=True)
-        _finite("moment_per_pressure_m3", self.moment_per_pressure_m3, 0.0, 1e-3, lo_open=True)
-        max_gain = MAX_MOMENT_GAIN_PER_RAD_M3
-        _finite("moment_gain_per_rad_m3", self.moment_gain_per_rad_m3, -max_gain, max_gain)
-        _finite("pressure_time_constant_s", self.pressure_time_constant_s, 0.0, 10.0, lo_open=True)
-        _finite("damping_ratio", self.damping_ratio, 0.0, 10.0)
-        _finite("neutral_axis_depth_m", self.neutral_axis_depth_m, 0.0, 0.025)
-        _finite("contact_timeconst_s", self.contact_timeconst_s, 0.0, 1.0, lo_open=True)
-        _finite("contact_dampratio", self.contact_dampratio, 0.0, 10.0, lo_open=True)
-        _finite("contact_dmin", self.contact_dmin, 0.0, 1.0, lo_open=True)
-        _finite("contact_dmax", self.contact_dmax, self.contact_dmin, 1.0)
-        _finite("contact_width_m", self.contact_width_m, 0.0, 0.1, lo_open=True)
-        _finite("friction", self.friction, 0.0, 5.0, lo_open=True)
-        _finite("max_pressure_pa", self.max_pressure_pa, 0.0, MAX_PRESSURE_LIMIT_PA, lo_open=True)
+        if not isinstance(self.source, str):
+            raise InvalidTypeError(f"source={self.source!r} is invalid: it must be a string")
+        for name, (lo, hi, unit, lo_open) in _FIELD_RANGES.items():
+            if name == "contact_dmax":
+                # solimp's impedance rises from dmin to dmax
+                lo, lo_open = self.contact_dmin, False
+            value = check_real(name, getattr(self, name), lo, hi, unit=unit, lo_open=lo_open)
+            object.__setattr__(self, name, value)
         self.check_moment_gain(DEFAULT_FINGER_LENGTH_M)
 
     def moment_gain_limit_per_rad_m3(self, finger_length_m: float) -> float:

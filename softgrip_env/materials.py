@@ -44,10 +44,12 @@ tension and in compression.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from softgrip_env import ranges
+from softgrip_env.checks import check_int, check_real, check_reals
 
 KE_575_U_DENSITY_KG_M3 = 1210.0
 """Density of the KE-575-U silicone given by Jo & Ngu (2024) (kg/m^3)."""
@@ -55,11 +57,6 @@ KE_575_U_DENSITY_KG_M3 = 1210.0
 DEFAULT_POISSON_RATIO = 0.49
 """Initial Poisson ratio used to set ``D1`` for the displacement FEM (dimensionless):
 K0/mu0 = 49.7; the effect of this choice on the finger is measured in calibration/README.md."""
-
-
-def _check_finite(name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)):
-        raise ValueError(f"{name}={value!r} is invalid: it must be a finite number")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -85,14 +82,18 @@ class Yeoh:
     density_kg_m3: float = KE_575_U_DENSITY_KG_M3
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            _check_finite(f.name, getattr(self, f.name))
-        for name in ("c10_pa", "d1_per_pa", "density_kg_m3"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: valid range is (0, inf)")
-        for name in ("d2_per_pa", "d3_per_pa"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: valid range is [0, inf)")
+        # each constant against its physical range (softgrip_env.ranges), stored as a plain float
+        checks = {
+            "c10_pa": ranges.YEOH_C10_PA,
+            "c20_pa": ranges.YEOH_CN0_PA,
+            "c30_pa": ranges.YEOH_CN0_PA,
+            "d1_per_pa": ranges.YEOH_D1_PER_PA,
+            "d2_per_pa": ranges.YEOH_DN_PER_PA,
+            "d3_per_pa": ranges.YEOH_DN_PER_PA,
+            "density_kg_m3": ranges.SILICONE_DENSITY_KG_M3,
+        }
+        for name, rng in checks.items():
+            object.__setattr__(self, name, rng.check(name, getattr(self, name)))
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -117,12 +118,8 @@ class Yeoh:
         Returns:
             The material, with ``D1 = 2 / K0`` and ``K0 = 2 mu0 (1 + nu) / (3 (1 - 2 nu))``.
         """
-        _check_finite("poisson_ratio", poisson_ratio)
-        if not -1.0 < poisson_ratio < 0.5:
-            raise ValueError(f"poisson_ratio={poisson_ratio!r} is invalid: valid range is (-1, 0.5)")
-        _check_finite("c10_pa", c10_pa)
-        if not c10_pa > 0:
-            raise ValueError(f"c10_pa={c10_pa!r} is invalid: valid range is (0, inf)")
+        poisson_ratio = ranges.POISSON_RATIO.check("poisson_ratio", poisson_ratio)
+        c10_pa = ranges.YEOH_C10_PA.check("c10_pa", c10_pa)
         mu0 = 2.0 * c10_pa
         k0 = 2.0 * mu0 * (1.0 + poisson_ratio) / (3.0 * (1.0 - 2.0 * poisson_ratio))
         return cls(c10_pa=c10_pa, c20_pa=c20_pa, c30_pa=c30_pa, d1_per_pa=2.0 / k0, density_kg_m3=density_kg_m3)
@@ -136,9 +133,7 @@ class Yeoh:
         Args:
             factor: stiffness scale (dimensionless), > 0.
         """
-        _check_finite("factor", factor)
-        if not factor > 0:
-            raise ValueError(f"factor={factor!r} is invalid: valid range is (0, inf)")
+        factor = check_real("factor", factor, 0.0, lo_open=True)
         return replace(
             self,
             c10_pa=self.c10_pa * factor,
@@ -373,10 +368,8 @@ def _check_mode(mode: str) -> None:
 
 
 def _check_stretch(stretch: np.ndarray) -> np.ndarray:
-    lam = np.asarray(stretch, dtype=float)
-    if not np.all(np.isfinite(lam)) or np.any(lam <= 0):
-        raise ValueError(f"stretch={stretch!r} is invalid: valid range is (0, inf)")
-    return lam
+    r = ranges.STRETCH
+    return check_reals("stretch", stretch, r.lo, r.hi, lo_open=r.lo_open, reason=r.reason)
 
 
 def nominal_stress_pa(material: Yeoh, mode: str, stretch: np.ndarray) -> np.ndarray:
@@ -465,20 +458,21 @@ def drucker_stability(
     Returns:
         A :class:`StabilityReport`.
     """
-    lo, hi = (float(v) for v in stretch_range)
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < 1 < hi):
-        raise ValueError(f"stretch_range={stretch_range!r} is invalid: valid range is 0 < lo < 1 < hi")
-    if not (isinstance(n_points, int) and n_points >= 3):
-        raise ValueError(f"n_points={n_points!r} is invalid: valid range is integers >= 3")
+    if len(stretch_range) != 2:
+        raise ValueError(f"stretch_range={stretch_range!r} is invalid: it must be (lowest, highest)")
+    r = ranges.STRETCH
+    lo = check_real("stretch_range[0]", stretch_range[0], r.lo, 1.0, lo_open=True, hi_open=True, reason="below 1")
+    hi = check_real("stretch_range[1]", stretch_range[1], 1.0, r.hi, lo_open=True, reason=f"above 1; {r.reason}")
+    n_points = check_int("n_points", n_points, 3, 10**7)
     out = {}
     for mode in MODES:
         down = np.geomspace(1.0, lo, n_points // 2 + 1)[1:]
         up = np.geomspace(1.0, hi, n_points // 2 + 1)[1:]
-        ranges = []
+        ends = []
         for side in (down, up):
             bad = np.nonzero(true_stress_slope_pa(material, mode, side) <= 0)[0]
-            ranges.append(side[-1] if bad.size == 0 else (side[bad[0] - 1] if bad[0] > 0 else 1.0))
-        out[mode] = (float(ranges[0]), float(ranges[1]))
+            ends.append(side[-1] if bad.size == 0 else (side[bad[0] - 1] if bad[0] > 0 else 1.0))
+        out[mode] = (float(ends[0]), float(ends[1]))
     return StabilityReport(stretch_range=(lo, hi), stable_range=out)
 
 

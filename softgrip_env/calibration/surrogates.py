@@ -17,6 +17,7 @@ This module imports no FEM code; the envs use it.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ import numpy as np
 
 from softgrip_env import paths
 from softgrip_env.calibration.params import DEFAULT_FITTED_FILES
+from softgrip_env.checks import check_real
 
 QUANTITIES = ("finger_vm_avg_pa", "finger_vm_max_pa", "ball_stress_avg_pa", "ball_stress_max_pa")
 """Surrogate outputs (Pa)."""
@@ -41,6 +43,10 @@ FEATURES: dict[str, tuple[str, ...]] = {
 def _features(names: tuple[str, ...], pressure_pa: np.ndarray, force_n: np.ndarray) -> np.ndarray:
     cols = {"p": pressure_pa, "p2": pressure_pa**2, "f": force_n, "fp": force_n * pressure_pa}
     return np.stack([cols[n] for n in names], axis=-1)
+
+
+class SurrogateFileWarning(UserWarning):
+    """A surrogates object leaves out something that has a documented default."""
 
 
 @dataclass(frozen=True)
@@ -72,16 +78,45 @@ class StressSurrogates:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> StressSurrogates:
-        coefficients = {q: tuple(float(v) for v in c) for q, c in data["coefficients"].items()}
-        for q, coef in coefficients.items():
-            if q not in FEATURES:
-                raise ValueError(f"surrogate quantity {q!r} is unknown: valid quantities are {list(FEATURES)}")
-            if len(coef) != len(FEATURES[q]):
+    def from_dict(cls, data: Any) -> StressSurrogates:
+        """Read the ``"surrogates"`` object of a fitted file (the schema of :meth:`to_dict`).
+
+        ``"coefficients"`` must hold every quantity of :data:`QUANTITIES`, each with one finite
+        coefficient per feature of :data:`FEATURES`; ``"features"``, where given, must list those
+        features in that order. ``"fit_error"`` is optional: without it the fit error is unknown
+        (an empty mapping), and a :class:`SurrogateFileWarning` says so.
+
+        Raises:
+            ValueError: a missing or unknown quantity, a wrong number of coefficients, a
+                coefficient that is not a finite real number, or features in another order.
+        """
+        if not isinstance(data, dict) or not isinstance(data.get("coefficients"), dict):
+            raise ValueError(f"surrogates={data!r:.80} is invalid: expected an object with a 'coefficients' object")
+        raw = data["coefficients"]
+        unknown = [q for q in raw if q not in FEATURES]
+        if unknown:
+            raise ValueError(f"surrogate quantity {unknown[0]!r} is unknown: valid quantities are {list(FEATURES)}")
+        missing = [q for q in QUANTITIES if q not in raw]
+        if missing:
+            raise ValueError(f"surrogates lack the quantities {missing}: required are {list(QUANTITIES)}")
+        features = data.get("features", FEATURES)
+        coefficients = {}
+        for q in QUANTITIES:
+            coef = raw[q]
+            if not isinstance(coef, list | tuple) or len(coef) != len(FEATURES[q]):
+                n = len(coef) if isinstance(coef, list | tuple) else "no list of"
                 raise ValueError(
-                    f"surrogate {q!r} has {len(coef)} coefficients: expected {len(FEATURES[q])}, one per feature "
-                    f"{FEATURES[q]}"
+                    f"surrogate {q!r} has {n} coefficients: expected {len(FEATURES[q])}, one per feature {FEATURES[q]}"
                 )
+            if not isinstance(features, dict) or tuple(features.get(q, ())) != FEATURES[q]:
+                raise ValueError(f"surrogate {q!r}: features must be {list(FEATURES[q])}, in that order")
+            coefficients[q] = tuple(check_real(f"surrogate {q!r} coefficient {k}", c) for k, c in enumerate(coef))
+        if "fit_error" not in data:
+            warnings.warn(
+                "the surrogates have no 'fit_error' object: their error against the FEM is unknown",
+                SurrogateFileWarning,
+                stacklevel=2,
+            )
         return cls(coefficients=coefficients, fit_error=dict(data.get("fit_error", {})))
 
 
@@ -133,7 +168,14 @@ def surrogates_for(actuation_file, finger_model: str) -> StressSurrogates | None
     there are none."""
 
     if actuation_file is not None:
-        data = json.loads(Path(actuation_file).read_text())
+        path = Path(actuation_file)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ValueError(f"actuation file {path}: cannot be read as JSON ({exc})") from exc
         if isinstance(data, dict) and "surrogates" in data:
-            return StressSurrogates.from_dict(data["surrogates"])
+            try:
+                return StressSurrogates.from_dict(data["surrogates"])
+            except ValueError as exc:
+                raise ValueError(f"actuation file {path}: {exc}") from exc
     return default_surrogates(finger_model)

@@ -27,7 +27,6 @@ import dataclasses
 import hashlib
 import io
 import json
-import math
 import os
 import platform
 import subprocess
@@ -39,8 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from softgrip_env import units
+from softgrip_env import ranges, units
 from softgrip_env._version import __version__
+from softgrip_env.checks import InvalidTypeError, check_bool, check_real
 from softgrip_env.fem.contact import ContactState, SphereContactLaw
 from softgrip_env.fem.outputs import StepOutputs
 from softgrip_env.fem.solver import NewtonSettings, NonConvergenceError, SolverState
@@ -191,12 +191,23 @@ class SweepConfig:
             raise ValueError(f"geometry={self.geometry!r} is invalid: it must be a FingerGeometry")
         if not isinstance(self.material, Yeoh):
             raise ValueError(f"material={self.material!r} is invalid: it must be a Yeoh")
-        p = tuple(float(v) for v in self.pressures_pa)
-        if (
-            not p
-            or not all(math.isfinite(v) and v > 0 for v in p)
-            or any(b <= a for a, b in zip(p, p[1:], strict=False))
-        ):
+        # pressures: gauge pressures below the material's limit (softgrip_env.ranges), ascending
+        p_max = ranges.max_sweep_pressure_pa(self.material.initial_shear_modulus_pa)
+        why = (
+            f"{ranges.BREAK_STRETCH:g} times the material's initial shear modulus "
+            f"{self.material.initial_shear_modulus_pa:.6g} Pa would stretch the walls past breaking"
+            if p_max < ranges.GAUGE_PRESSURE_PA.hi
+            else ranges.GAUGE_PRESSURE_PA.reason
+        )
+        if isinstance(self.pressures_pa, str | bytes) or not hasattr(self.pressures_pa, "__len__"):
+            raise InvalidTypeError(f"pressures_pa={self.pressures_pa!r} is invalid: it must be a sequence of pressures")
+        if len(self.pressures_pa) == 0:
+            raise ValueError("pressures_pa=() is invalid: it must hold at least one pressure")
+        p = tuple(
+            ranges.GAUGE_PRESSURE_PA.check(f"pressures_pa[{k}]", v, hi=p_max, hi_open=False, reason=why)
+            for k, v in enumerate(self.pressures_pa)
+        )
+        if any(b <= a for a, b in zip(p, p[1:], strict=False)):
             raise ValueError(
                 f"pressures_pa={self.pressures_pa!r} is invalid: it must be a non-empty, strictly increasing "
                 "sequence of finite pressures > 0 Pa"
@@ -213,28 +224,31 @@ class SweepConfig:
             )
         if self.solver not in BACKENDS:
             raise ValueError(f"solver={self.solver!r} is invalid: valid values are {BACKENDS}")
-        mu = self.friction_coefficient
-        if not (isinstance(mu, int | float) and math.isfinite(mu) and mu >= 0):
-            raise ValueError(f"friction_coefficient={mu!r} is invalid: valid range is [0, inf)")
-        pen = self.normal_penalty_pa_m
-        if pen is not None and not (isinstance(pen, int | float) and math.isfinite(pen) and pen > 0):
-            raise ValueError(f"normal_penalty_pa_m={pen!r} is invalid: valid range is (0, inf) or None")
+
+        def put(name: str, value: object) -> None:
+            object.__setattr__(self, name, value)
+
+        put("friction_coefficient", check_real("friction_coefficient", self.friction_coefficient, 0.0, 5.0))
+        if self.normal_penalty_pa_m is not None:
+            put(
+                "normal_penalty_pa_m",
+                check_real("normal_penalty_pa_m", self.normal_penalty_pa_m, 0.0, lo_open=True, unit="Pa/m"),
+            )
         for name in ("self_contact", "gravity", "base_plate"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name}={getattr(self, name)!r} is invalid: valid values are True, False")
+            put(name, check_bool(name, getattr(self, name)))
+        # the ball's size and place are checked in every case, so a bad value is never ignored
+        for name in ("ball_center_depth_m", "ball_diameter_m"):
+            put(name, ranges.GRIPPER_SIZE_M.check(name, getattr(self, name)))
         if self.ball not in BALL_MODES:
             raise ValueError(f"ball={self.ball!r} is invalid: valid values are {BALL_MODES}")
-        f = self.self_contact_penalty_factor
-        if not (isinstance(f, int | float) and not isinstance(f, bool) and math.isfinite(f) and f > 0):
-            raise ValueError(f"self_contact_penalty_factor={f!r} is invalid: valid range is (0, inf)")
+        put(
+            "self_contact_penalty_factor",
+            check_real("self_contact_penalty_factor", self.self_contact_penalty_factor, 0.0, lo_open=True),
+        )
         if self.self_contact and self.element != "hex27":
             raise ValueError(f"element={self.element!r} is invalid with self_contact=True: valid values are ('hex27',)")
         if self.radial_spacing_m is not None:
-            for name in ("ball_center_depth_m", "ball_diameter_m"):
-                v = getattr(self, name)
-                if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-                    raise ValueError(f"{name}={v!r} is invalid: valid range is (0, inf)")
-            self.gripper()  # validates spacing, depth and diameter
+            self.gripper()  # validates the spacing, and the depth and diameter against it
         elif self.ball != "bonded":
             raise ValueError(f"ball={self.ball!r} needs a ball: radial_spacing_m is None (free bending)")
 

@@ -48,6 +48,7 @@ Default values: a physical estimate, before calibration
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -203,20 +204,62 @@ class ActuationParams:
         return cls(**data)
 
 
+FITTED_FILE_FORMAT = "softgrip_env fitted actuation v1"
+"""The ``"format"`` of a fitted actuation file (written by ``softgrip calibrate``)."""
+
+REQUIRED_FILE_PARAMS = (
+    "finger_model",
+    "bending_stiffness_n_m2",
+    "moment_per_pressure_m3",
+    "moment_gain_per_rad_m3",
+    "neutral_axis_depth_m",
+)
+"""Keys an actuation file's ``"params"`` must have: the finger model and the quantities a
+calibration fits (:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fit_fields`). Without
+them the file would silently build the physical estimate."""
+
+
+class ActuationFileWarning(UserWarning):
+    """An actuation file leaves out parameters that have a documented default; the warning names them."""
+
+
 def load_actuation_file(path: str | Path) -> ActuationParams:
     """Read ``ActuationParams`` from a fitted-parameter JSON file (its ``"params"`` object).
 
+    Schema: a JSON object whose ``"params"`` object holds every key of :data:`REQUIRED_FILE_PARAMS`;
+    any other ``ActuationParams`` field it leaves out takes its documented default (the class
+    attributes above: contact softness, friction, damping, pressure lag and bound) with an
+    :class:`ActuationFileWarning` naming them, and ``"source"`` defaults to the file's name. A
+    ``"format"``, where given, must be :data:`FITTED_FILE_FORMAT`.
+
     Raises:
-        ValueError: the file is not a fitted-parameter file or its values are invalid.
+        ValueError: the file cannot be read as JSON, is not a fitted-parameter file, lacks a
+            required key, has an unknown key or an invalid value; the message names the file.
     """
     path = Path(path)
     try:
         data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"actuation file {path}: cannot be read as JSON ({exc})") from exc
     if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
         raise ValueError(f"actuation file {path}: no 'params' object")
+    if "format" in data and data["format"] != FITTED_FILE_FORMAT:
+        raise ValueError(f"actuation file {path}: format={data['format']!r} is not {FITTED_FILE_FORMAT!r}")
     params = dict(data["params"])
+    missing = [k for k in REQUIRED_FILE_PARAMS if k not in params]
+    if missing:
+        raise ValueError(
+            f"actuation file {path}: 'params' lacks the required key(s) {missing}; required: "
+            f"{list(REQUIRED_FILE_PARAMS)}"
+        )
+    defaulted = [f.name for f in fields(ActuationParams) if f.name not in params and f.name != "source"]
+    if defaulted:
+        warnings.warn(
+            f"actuation file {path}: 'params' leaves out {defaulted}; they take the documented defaults of "
+            f"ActuationParams ({', '.join(f'{k}={getattr(ActuationParams, k)!r}' for k in defaulted)})",
+            ActuationFileWarning,
+            stacklevel=2,
+        )
     params.setdefault("source", str(path.name))
     try:
         return ActuationParams.from_dict(params)

@@ -67,6 +67,16 @@ def _is_bool(value: Any) -> bool:
     return isinstance(value, bool | np.bool_)
 
 
+def is_real(value: Any) -> bool:
+    """Whether ``value`` is a real number as :func:`check_real` takes it: any ``numbers.Real`` but a bool."""
+    return isinstance(value, numbers.Real) and not _is_bool(value)
+
+
+def is_integer(value: Any) -> bool:
+    """Whether ``value`` is an integer as :func:`check_int` takes it: any ``numbers.Integral`` but a bool."""
+    return isinstance(value, numbers.Integral) and not _is_bool(value)
+
+
 def check_real(
     name: str,
     value: Any,
@@ -107,7 +117,7 @@ def check_real(
         raise ValueError(f"{name}={value!r} cannot be checked: its valid range {empty} is empty ({reason})")
     shown = range_text(lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
     why = f" ({reason})" if reason else ""
-    if _is_bool(value) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise InvalidTypeError(f"{name}={value!r} is invalid: it must be a real number, valid range is {shown}{why}")
     v = float(value)
     if not math.isfinite(v):
@@ -136,7 +146,7 @@ def check_int(name: str, value: Any, lo: int, hi: int | None = None, *, reason: 
         raise ValueError(f"{name}={value!r} cannot be checked: its valid range {lo}..{hi} is empty ({reason})")
     shown = f"integers {lo}.." + ("" if hi is None else f"{hi}")
     why = f" ({reason})" if reason else ""
-    if _is_bool(value) or not isinstance(value, numbers.Integral):
+    if not is_integer(value):
         raise InvalidTypeError(f"{name}={value!r} is invalid: it must be an integer, valid range is {shown}{why}")
     v = int(value)
     if v < lo or (hi is not None and v > hi):

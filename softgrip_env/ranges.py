@@ -75,7 +75,16 @@ class PhysicalRange:
             hi_open: whether the tighter upper bound is excluded.
             reason: what sets the tighter bounds (the other fields), for the message.
         """
-        v = check_real(name, value, self.lo, self.hi, unit=self.unit, lo_open=self.lo_open, hi_open=self.hi_open)
+        v = check_real(
+            name,
+            value,
+            self.lo,
+            self.hi,
+            unit=self.unit,
+            lo_open=self.lo_open,
+            hi_open=self.hi_open,
+            reason=self.reason,
+        )
         if lo is None and hi is None:
             return v
         lo_v, lo_x = (self.lo, self.lo_open) if lo is None or lo < self.lo else (lo, lo_open)

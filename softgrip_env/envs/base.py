@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from softgrip_env.checks import is_integer, is_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams
@@ -163,7 +164,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if camera not in names.CAMERAS:
             raise ValueError(f"camera={camera!r} is invalid: valid values are {names.CAMERAS}")
         for label, value, top in (("width", width, MAX_RENDER_SIZE_PX[0]), ("height", height, MAX_RENDER_SIZE_PX[1])):
-            if not isinstance(value, int) or isinstance(value, bool):
+            if not is_integer(value):
                 raise TypeError(f"{label}={value!r} must be an integer in 16..{top} (pixels)")
             if not 16 <= value <= top:
                 raise ValueError(f"{label}={value!r} is invalid: valid range is integers 16..{top} (pixels)")
@@ -171,7 +172,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
         self.finger_model = finger_model
         self.render_mode = render_mode
-        self.width, self.height, self.camera = width, height, camera
+        self.width, self.height, self.camera = int(width), int(height), camera
         self.shared_pressure = shared_pressure
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / self._ctrl_dt_s}
 
@@ -241,7 +242,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _make_gripper(self, radial_spacing_m: float) -> GripperGeometry:
         """The layout of this task (the paper's, at the requested spacing)."""
-        if isinstance(radial_spacing_m, bool) or not isinstance(radial_spacing_m, int | float):
+        if not is_real(radial_spacing_m):
             raise TypeError(f"radial_spacing_m={radial_spacing_m!r} must be a number (m)")
         return GripperGeometry(radial_spacing_m=float(radial_spacing_m))
 
@@ -314,7 +315,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"{sorted(weights)}"
             )
         for term, w in reward_weights.items():
-            if isinstance(w, bool) or not isinstance(w, int | float) or not math.isfinite(w) or w < 0:
+            if not is_real(w) or not math.isfinite(w) or w < 0:
                 raise ValueError(f"reward_weights[{term!r}]={w!r} is invalid: valid range is [0, inf)")
             weights[term] = float(w)
         return weights
@@ -559,10 +560,12 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
     for label, value in (("ctrl_dt_s", ctrl_dt_s), ("sim_dt_s", sim_dt_s)):
         if value is None and label == "sim_dt_s":
             continue
-        if isinstance(value, bool) or not isinstance(value, int | float):
+        if not is_real(value):
             raise TypeError(f"{label}={value!r} must be a number of seconds")
         if not math.isfinite(value):
             raise ValueError(f"{label}={value!r} is invalid: it must be a finite number of seconds")
+    ctrl_dt_s = float(ctrl_dt_s)
+    sim_dt_s = None if sim_dt_s is None else float(sim_dt_s)
     if not 0.0 < ctrl_dt_s <= 1.0:
         raise ValueError(f"ctrl_dt_s={ctrl_dt_s!r} is invalid: valid range is (0, 1] s")
     if sim_dt_s is None:

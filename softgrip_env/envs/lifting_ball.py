@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 import mujoco
 import numpy as np
 
+from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
 from softgrip_env.envs.objects import lowest_point_below_centre_m
@@ -284,6 +285,6 @@ class LiftingBallEnv(SoftGripEnv):
 
 
 def _check_number(label: str, value: Any, unit: str) -> None:
-    """Raise TypeError unless ``value`` is an int or a float (a bool is not a number here)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    """Raise TypeError unless ``value`` is a real number, numpy scalars included (a bool is not a number here)."""
+    if not is_real(value):
         raise TypeError(f"{label}={value!r} must be a number ({unit})")

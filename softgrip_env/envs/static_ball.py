@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 
 from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates, surrogates_for
+from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
 
@@ -180,7 +182,7 @@ class StaticBallEnv(SoftGripEnv):
         **kwargs: Any,
     ) -> None:
         super().__init__(**kwargs)
-        if isinstance(target_force_n, bool) or not isinstance(target_force_n, int | float) or not target_force_n > 0:
+        if not is_real(target_force_n) or not math.isfinite(target_force_n) or not target_force_n > 0:
             raise ValueError(f"target_force_n={target_force_n!r} is invalid: valid range is (0, inf) N")
         for label, value in (("deformation_info", deformation_info), ("stress_info", stress_info)):
             if not isinstance(value, bool):

@@ -560,7 +560,7 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
     for label, value in (("ctrl_dt_s", ctrl_dt_s), ("sim_dt_s", sim_dt_s)):
         if value is None and label == "sim_dt_s":
             continue
-        if not is_real(value):
+        if value is None or not is_real(value):
             raise TypeError(f"{label}={value!r} must be a number of seconds")
         if not math.isfinite(value):
             raise ValueError(f"{label}={value!r} is invalid: it must be a finite number of seconds")

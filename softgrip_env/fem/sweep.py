@@ -734,7 +734,13 @@ def _load_checkpoint(path: Path, config: SweepConfig, n_free: int, contact_shape
         pressure = float(meta["pressure_pa"])
     except Exception as exc:  # any unreadable content: zip, npy, JSON, keys, types, shapes
         aside = path.with_name(path.name + ".corrupt")
-        os.replace(path, aside)
+        try:
+            os.replace(path, aside)
+        except OSError as move_exc:
+            raise OSError(
+                f"FEM checkpoint {path} could not be read ({type(exc).__name__}: {exc}) nor moved aside to "
+                f"{aside} ({move_exc.strerror or move_exc}); remove it, or run without resuming"
+            ) from exc
         warnings.warn(
             f"FEM checkpoint {path} could not be read ({type(exc).__name__}: {exc}); moved to {aside}, "
             "starting the sweep over",

@@ -57,6 +57,9 @@ def _inside(v: float, lo: float, hi: float, lo_open: bool, hi_open: bool) -> boo
 
 
 def _unit_hint(v: float, lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
+    if not (hi > 0 and v > 10 * hi):
+        # a unit slip is a factor of 1000 or so; a value just above the range is no slip
+        return ""
     for name, size in _EDGE_UNITS.get(unit, ()):
         if _inside(v * size, lo, hi, lo_open, hi_open):
             return f"; was it given in {name}? {fmt(v)} {name} is {fmt(v * size)} {unit}"

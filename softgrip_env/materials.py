@@ -122,7 +122,12 @@ class Yeoh:
         c10_pa = ranges.YEOH_C10_PA.check("c10_pa", c10_pa)
         mu0 = 2.0 * c10_pa
         k0 = 2.0 * mu0 * (1.0 + poisson_ratio) / (3.0 * (1.0 - 2.0 * poisson_ratio))
-        return cls(c10_pa=c10_pa, c20_pa=c20_pa, c30_pa=c30_pa, d1_per_pa=2.0 / k0, density_kg_m3=density_kg_m3)
+        try:
+            return cls(c10_pa=c10_pa, c20_pa=c20_pa, c30_pa=c30_pa, d1_per_pa=2.0 / k0, density_kg_m3=density_kg_m3)
+        except ValueError as exc:
+            if "d1_per_pa" not in str(exc):
+                raise
+            raise ValueError(f"c10_pa={c10_pa!r} with poisson_ratio={poisson_ratio!r} gives {exc}") from exc
 
     def scaled(self, factor: float) -> Yeoh:
         """The same law with every stiffness multiplied by ``factor`` (C_i0 * k, D_k / k).

@@ -438,6 +438,13 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # ------------------------------------------------------------------ actions
     def _check_action(self, action: Any) -> np.ndarray:
+        if getattr(action, "dtype", None) == np.bool_ or (
+            isinstance(action, list | tuple) and any(isinstance(v, bool | np.bool_) for v in action)
+        ):
+            # True is not a pressure of 1.0: booleans are refused, not cast
+            raise ValueError(
+                f"action={action!r} holds booleans: expected numbers in [-1, 1], shape {self.action_space.shape}"
+            )
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as exc:

@@ -136,7 +136,8 @@ class FingerGeometry:
             self.tunnel_width_m,
             hi=self.chamber_width_m - 2 * t,
             hi_open=False,
-            reason=f"the tunnel and its walls must fit in the chamber width, width_m={w!r} less two walls",
+            reason=f"the tunnel and its walls must fit in the chamber: width_m={w!r} less four walls of "
+            f"wall_thickness_m={t!r}",
         )
         ranges.FINGER_FEATURE_M.check(
             "tunnel_height_m",
@@ -144,7 +145,7 @@ class FingerGeometry:
             hi=self.chamber_height_m - t,
             hi_open=False,
             reason=f"the tunnel and its roof must fit under the chamber roof: height_m={h!r} less "
-            f"base_thickness_m={self.base_thickness_m!r} and two walls",
+            f"base_thickness_m={self.base_thickness_m!r} and two walls of wall_thickness_m={t!r}",
         )
         r = self.tip_arc_radius_m
         if not r >= h / 2:
@@ -172,7 +173,8 @@ class FingerGeometry:
             raise ValueError(
                 f"the ribs do not fit in length_m={self.length_m!r}: n_ribs={self.n_ribs} ribs of "
                 f"rib_chamber_length_m={self.rib_chamber_length_m!r} with wall_thickness_m={t!r}, "
-                f"rib_gap_m={self.rib_gap_m!r}, proximal_cap_m={self.proximal_cap_m!r} and the tip arc need "
+                f"rib_gap_m={self.rib_gap_m!r}, proximal_cap_m={self.proximal_cap_m!r} and the tip arc "
+                f"(tip_arc_radius_m={r!r} over height_m={h!r}) need "
                 f"length_m > {fmt(need)} m; valid ranges with the other fields kept: " + ", or ".join(options)
             )
 

@@ -146,10 +146,11 @@ class ActuationParams:
         if not isinstance(self.source, str):
             raise InvalidTypeError(f"source={self.source!r} is invalid: it must be a string")
         for name, (lo, hi, unit, lo_open) in _FIELD_RANGES.items():
+            reason = ""
             if name == "contact_dmax":
                 # solimp's impedance rises from dmin to dmax
-                lo, lo_open = self.contact_dmin, False
-            value = check_real(name, getattr(self, name), lo, hi, unit=unit, lo_open=lo_open)
+                lo, lo_open, reason = self.contact_dmin, False, f"at least contact_dmin={self.contact_dmin!r}"
+            value = check_real(name, getattr(self, name), lo, hi, unit=unit, lo_open=lo_open, reason=reason)
             object.__setattr__(self, name, value)
         self.check_moment_gain(DEFAULT_FINGER_LENGTH_M)
 

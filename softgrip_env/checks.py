@@ -117,7 +117,8 @@ def check_real(
     lo, hi = float(lo), float(hi)
     if not (lo < hi or (lo == hi and not lo_open and not hi_open)):
         empty = range_text(lo, hi, lo_open=lo_open, hi_open=hi_open)
-        raise ValueError(f"{name}={value!r} cannot be checked: its valid range {empty} is empty ({reason})")
+        why = f" ({reason})" if reason else ""
+        raise ValueError(f"{name}={value!r} cannot be checked: its valid range {empty} is empty{why}")
     shown = range_text(lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
     why = f" ({reason})" if reason else ""
     if not is_real(value):
@@ -146,7 +147,8 @@ def check_int(name: str, value: Any, lo: int, hi: int | None = None, *, reason: 
         ValueError: a value outside ``lo..hi``, or an empty range (a defect of the caller).
     """
     if hi is not None and hi < lo:
-        raise ValueError(f"{name}={value!r} cannot be checked: its valid range {lo}..{hi} is empty ({reason})")
+        why = f" ({reason})" if reason else ""
+        raise ValueError(f"{name}={value!r} cannot be checked: its valid range {lo}..{hi} is empty{why}")
     shown = f"integers {lo}.." + ("" if hi is None else f"{hi}")
     why = f" ({reason})" if reason else ""
     if not is_integer(value):

@@ -581,6 +581,9 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
     if not sim_dt_s > 0.0:
         raise ValueError(f"sim_dt_s={sim_dt_s!r} is invalid: it must be > 0 s")
     n = round(ctrl_dt_s / sim_dt_s)
+    if n >= 1 and 1e-9 * ctrl_dt_s < abs(n * sim_dt_s - ctrl_dt_s) <= 1e-6 * ctrl_dt_s:
+        # a period given in single precision (np.float32(0.002)) is off by its rounding, ~6e-8
+        sim_dt_s = ctrl_dt_s / n
     if n < 1 or abs(n * sim_dt_s - ctrl_dt_s) > 1e-9 * ctrl_dt_s:
         raise ValueError(
             f"ctrl_dt_s={ctrl_dt_s!r} is not an integer multiple of sim_dt_s={sim_dt_s!r} (ratio "

@@ -243,12 +243,15 @@ class SweepConfig:
             raise ValueError(f"ball={self.ball!r} is invalid: valid values are {BALL_MODES}")
         put(
             "self_contact_penalty_factor",
-            check_real("self_contact_penalty_factor", self.self_contact_penalty_factor, 0.0, lo_open=True),
+            # 1000 times the wall's stiffness E0 / t already makes the overlap negligible; more only
+            # spoils the conditioning of the tangent
+            check_real("self_contact_penalty_factor", self.self_contact_penalty_factor, 0.0, 1000.0, lo_open=True),
         )
         if self.self_contact and self.element != "hex27":
             raise ValueError(f"element={self.element!r} is invalid with self_contact=True: valid values are ('hex27',)")
         if self.radial_spacing_m is not None:
-            self.gripper()  # validates the spacing, and the depth and diameter against it
+            # validates the spacing, and the depth and diameter against it
+            put("radial_spacing_m", self.gripper().radial_spacing_m)
         elif self.ball != "bonded":
             raise ValueError(f"ball={self.ball!r} needs a ball: radial_spacing_m is None (free bending)")
 

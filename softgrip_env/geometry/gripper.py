@@ -98,11 +98,25 @@ class GripperGeometry:
             )
         deepest = self.mount_height_m - r_ball - self.base_plate_thickness_m
         if not deepest > r_ball:
+            h, t, d, top = (
+                self.mount_height_m,
+                self.base_plate_thickness_m,
+                self.ball_diameter_m,
+                ranges.SCENE_SIZE_M.hi,
+            )
+            options = [
+                f"{name} {range_text(lo, hi, lo_open=True, hi_open=name != 'mount_height_m', unit='m')}"
+                for name, lo, hi in (
+                    ("mount_height_m", d + t, top),
+                    ("base_plate_thickness_m", 0.0, h - d),
+                    ("ball_diameter_m", 0.0, h - t),
+                )
+                if lo < hi
+            ]
             raise ValueError(
-                f"mount_height_m={self.mount_height_m!r} leaves no room under the mounting plate for the ball "
-                f"(ball_diameter_m={self.ball_diameter_m!r}) on the base plate (base_plate_thickness_m="
-                f"{self.base_plate_thickness_m!r}): valid range of mount_height_m is "
-                f"{range_text(2 * r_ball + self.base_plate_thickness_m, ranges.SCENE_SIZE_M.hi, lo_open=True)} m"
+                f"mount_height_m={h!r} leaves no room under the mounting plate for the ball (ball_diameter_m="
+                f"{d!r}) on the base plate (base_plate_thickness_m={t!r}): valid ranges with the other fields "
+                "kept: " + (", or ".join(options) or "none; make the ball and the base plate smaller")
             )
         if not r_ball < self.ball_center_depth_m < deepest:
             where = "into the mounting plate" if self.ball_center_depth_m <= r_ball else "below the world floor"

@@ -67,6 +67,10 @@ DEFAULT_MAX_PRESSURE_PA = 60e3
 MAX_PRESSURE_LIMIT_PA = 100e3
 """Largest configurable pressure bound (Pa): soft pneumatic fingers run below 100 kPa gauge."""
 
+MIN_PRESSURE_LIMIT_PA = 1e3
+"""Smallest configurable pressure bound (Pa): 1 kPa (10 cm of water) bends no soft finger, so a
+smaller bound is a value in kPa given as Pa."""
+
 DEFAULT_FINGER_LENGTH_M = FingerGeometry().length_m
 """Length of the default finger (m): the ``L`` that ``ActuationParams`` checks the gain pole with."""
 
@@ -88,11 +92,12 @@ _FIELD_RANGES: dict[str, tuple[float, float, str, bool]] = {
     "contact_dmax": (0.0, 1.0, "", False),
     "contact_width_m": (0.0, 0.1, "m", True),
     "friction": (0.0, 5.0, "", True),
-    "max_pressure_pa": (0.0, MAX_PRESSURE_LIMIT_PA, "Pa", True),
+    "max_pressure_pa": (MIN_PRESSURE_LIMIT_PA, MAX_PRESSURE_LIMIT_PA, "Pa", False),
 }
 """Valid range of each numeric ``ActuationParams`` field: (lo, hi, unit, lo excluded). The upper
 bounds are plausibility bounds ten or more times beyond any fitted value; ``max_pressure_pa`` is
-bounded by :data:`MAX_PRESSURE_LIMIT_PA`, so a pressure in kPa or a Pa value meant as kPa is caught."""
+bounded by :data:`MIN_PRESSURE_LIMIT_PA` and :data:`MAX_PRESSURE_LIMIT_PA`, so a bound given in kPa
+where Pa are meant is caught."""
 
 
 def moment_gain_pole_per_rad_m3(bending_stiffness_n_m2: float, finger_length_m: float, max_pressure_pa: float) -> float:

@@ -148,10 +148,11 @@ def test_stiffness_scaling_halves_the_linear_bend_or_is_refused(finger_model):
 @pytest.mark.parametrize("finger_model", MODELS)
 def test_a_fit_configuration_without_fields_fits_the_models_own_fields(finger_model):
     """FitConfig's default fields are the model's fit_fields, each an ActuationParams field the fit has a
-    box for (fit_actuation accepts them: one iteration on a one-pressure free sweep of the model)."""
+    box for (fit_actuation accepts them: one iteration on a four-pressure free sweep of the model, as
+    many points as fields; fewer are refused)."""
     cfg = FitConfig(finger_model=finger_model, max_iter=1)
     assert cfg.fit_fields == registry.get(finger_model).fit_fields
     params = ActuationParams(finger_model=finger_model)
-    sweeps = sweeps_from_simulation(params, [SweepCase(spacing_m=None, pressure_pa=np.array([30e3]))])
+    sweeps = sweeps_from_simulation(params, [SweepCase(spacing_m=None, pressure_pa=np.array([15e3, 30e3, 45e3, 60e3]))])
     result = fit_actuation(sweeps, params, cfg, progress=False)
     assert result.params.finger_model == finger_model

@@ -68,6 +68,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from softgrip_env.checks import check_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.finger_models import registry
@@ -97,13 +98,9 @@ PROBE_RADIUS_M = 5.0 * MM
 """Radius of the temporary sphere that touches each pad while its inverse weight is measured (m)."""
 
 
-def _check_range(name: str, value: Any, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo) and (value < hi if hi_open else value <= hi)
-    if not ok:
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise ValueError(f"{name}={value!r} is invalid: valid range is {lb}{lo!r}, {hi!r}{rb}")
+def _check_range(obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> None:
+    """Check ``obj.name`` with :func:`softgrip_env.checks.check_real` and store it as a plain float."""
+    object.__setattr__(obj, name, check_real(name, getattr(obj, name), lo, hi, lo_open=lo_open, hi_open=hi_open))
 
 
 def mujoco_impedance(penetration_m: float | np.ndarray, solimp: tuple[float, ...]) -> np.ndarray:
@@ -179,27 +176,25 @@ class FingertipPad:
     source: str = "unfitted"
 
     def __post_init__(self) -> None:
-        _check_range("radius_m", self.radius_m, 0.0, math.inf, lo_open=True, hi_open=True)
-        _check_range("wall_thickness_m", self.wall_thickness_m, 0.0, self.radius_m, lo_open=True, hi_open=True)
-        _check_range("length_m", self.length_m, 0.0, math.inf, lo_open=True, hi_open=True)
-        _check_range("young_modulus_pa", self.young_modulus_pa, 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range(self, "radius_m", 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range(self, "wall_thickness_m", 0.0, self.radius_m, lo_open=True, hi_open=True)
+        _check_range(self, "length_m", 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range(self, "young_modulus_pa", 0.0, math.inf, lo_open=True, hi_open=True)
         p_max = 2.0 * self.wall_thickness_m * self.young_modulus_pa / self.radius_m
-        _check_range("initial_pressure_pa", self.initial_pressure_pa, 0.0, p_max, hi_open=True)
+        _check_range(self, "initial_pressure_pa", 0.0, p_max, hi_open=True)
         # The inflated arc passes through the cover's edges and bulges below the semicircle.
-        _check_range("inflated_depth_m", self.inflated_depth_m, self.radius_m * (1.0 - 1e-9), 10.0 * self.radius_m)
+        _check_range(self, "inflated_depth_m", self.radius_m * (1.0 - 1e-9), 10.0 * self.radius_m)
         semicircle = 0.5 * math.pi * self.radius_m**2
-        _check_range("fluid_area_m2", self.fluid_area_m2, semicircle * (1.0 - 1e-9), 100.0 * semicircle)
-        _check_range("fluid_density_kg_m3", self.fluid_density_kg_m3, 0.0, 25e3)
-        _check_range("wall_density_kg_m3", self.wall_density_kg_m3, 0.0, 25e3)
-        _check_range(
-            "contact_stiffness_n_per_m", self.contact_stiffness_n_per_m, 0.0, math.inf, lo_open=True, hi_open=True
-        )
-        _check_range("impedance_min", self.impedance_min, MIN_IMPEDANCE, MAX_IMPEDANCE)
-        _check_range("impedance_max", self.impedance_max, MIN_IMPEDANCE, MAX_IMPEDANCE)
-        _check_range("impedance_width_m", self.impedance_width_m, 0.0, 0.1, lo_open=True)
-        _check_range("impedance_midpoint", self.impedance_midpoint, 0.0, 1.0, lo_open=True, hi_open=True)
-        _check_range("impedance_power", self.impedance_power, 1.0, 100.0)
-        _check_range("damping_ratio", self.damping_ratio, 0.0, 10.0, lo_open=True)
+        _check_range(self, "fluid_area_m2", semicircle * (1.0 - 1e-9), 100.0 * semicircle)
+        _check_range(self, "fluid_density_kg_m3", 0.0, 25e3)
+        _check_range(self, "wall_density_kg_m3", 0.0, 25e3)
+        _check_range(self, "contact_stiffness_n_per_m", 0.0, math.inf, lo_open=True, hi_open=True)
+        _check_range(self, "impedance_min", MIN_IMPEDANCE, MAX_IMPEDANCE)
+        _check_range(self, "impedance_max", MIN_IMPEDANCE, MAX_IMPEDANCE)
+        _check_range(self, "impedance_width_m", 0.0, 0.1, lo_open=True)
+        _check_range(self, "impedance_midpoint", 0.0, 1.0, lo_open=True, hi_open=True)
+        _check_range(self, "impedance_power", 1.0, 100.0)
+        _check_range(self, "damping_ratio", 0.0, 10.0, lo_open=True)
         if not isinstance(self.source, str):
             raise ValueError(f"source={self.source!r} is invalid: it must be a string")
 
@@ -238,7 +233,7 @@ class FingertipPad:
         Returns:
             ``(-S, -B)`` with ``S = K A`` (1/s^2) and ``B = 2 zeta sqrt(S)`` (1/s).
         """
-        _check_range("inverse_weight_per_kg", inverse_weight_per_kg, 0.0, 1e12, lo_open=True)
+        inverse_weight_per_kg = check_real("inverse_weight_per_kg", inverse_weight_per_kg, 0.0, 1e12, lo_open=True)
         stiffness = self.contact_stiffness_n_per_m * inverse_weight_per_kg
         return (-stiffness, -2.0 * self.damping_ratio * math.sqrt(stiffness))
 

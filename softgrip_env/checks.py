@@ -195,9 +195,13 @@ def check_reals(
     arr = np.asarray(values)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
         raise InvalidTypeError(f"{name}={values!r} is invalid: it must hold real numbers")
-    flat = arr.astype(float).ravel()
-    for k, v in enumerate(flat):
-        if not (math.isfinite(v) and _inside(v, lo, hi, lo_open, hi_open)):
-            where = "" if arr.ndim == 0 else f"[{k}]" if arr.ndim == 1 else f" (element {k})"
-            check_real(f"{name}{where}", float(v), lo, hi, unit=unit, lo_open=lo_open, hi_open=hi_open, reason=reason)
-    return arr.astype(float)
+    out = arr.astype(float)
+    flat = out.ravel()
+    above_lo = flat > lo if lo_open else flat >= lo
+    below_hi = flat < hi if hi_open else flat <= hi
+    bad = np.flatnonzero(~(np.isfinite(flat) & above_lo & below_hi))
+    if bad.size:
+        k = int(bad[0])
+        where = "" if arr.ndim == 0 else f"[{k}]" if arr.ndim == 1 else f" (element {k})"
+        check_real(f"{name}{where}", float(flat[k]), lo, hi, unit=unit, lo_open=lo_open, hi_open=hi_open, reason=reason)
+    return out

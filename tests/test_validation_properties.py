@@ -31,7 +31,7 @@ from softgrip_env.envs.static_ball import StaticBallEnv
 from softgrip_env.fem.sweep import SweepConfig
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
-from softgrip_env.materials import KE_575_U, Yeoh
+from softgrip_env.materials import KE_575_U, Yeoh, drucker_stability, nominal_stress_pa
 from softgrip_env.mjcf.actuation import ActuationParams
 
 PROPERTY = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -371,3 +371,26 @@ def test_an_action_of_booleans_text_or_the_wrong_shape_is_refused(env, action):
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action"):
         env.step(action)
+
+
+# ---------------------------------------------------------------------- stretches
+@PROPERTY
+@given(stretch=st.floats(20.0, 1e300, exclude_min=True), k=st.integers(0, 3))
+def test_a_stretch_beyond_any_elastomer_is_refused_naming_its_index(stretch, k):
+    """``material-curves --max-stretch 1e9`` used to print stresses of -1e46 kPa: a stretch above 20
+    (no silicone survives 10) is refused, and the message names the element."""
+    lam = np.linspace(1.0, 2.0, 4)
+    lam[k] = stretch
+    with pytest.raises(ValueError, match=rf"stretch\[{k}\]=.* valid range is \(0, 20\]"):
+        nominal_stress_pa(KE_575_U, "uniaxial", lam)
+    with pytest.raises(ValueError, match=r"stretch_range\[1\]=.* valid range is \(1, 20\]"):
+        drucker_stability(KE_575_U, stretch_range=(0.1, stretch), n_points=5)
+
+
+def test_stretches_inside_the_range_give_the_same_stresses_in_every_container():
+    """A list, a float32 array and a float64 array of the same stretches give the same stresses."""
+    lam = [0.5, 1.0, 2.0, 10.0]
+    ref = nominal_stress_pa(KE_575_U, "uniaxial", np.asarray(lam))
+    assert np.array_equal(nominal_stress_pa(KE_575_U, "uniaxial", lam), ref)
+    got32 = nominal_stress_pa(KE_575_U, "uniaxial", np.asarray(lam, dtype=np.float32))
+    assert np.array_equal(got32, ref)  # these stretches are exact in float32

@@ -315,6 +315,19 @@ def test_lifting_ball_density_outside_its_range_is_refused_by_name(value):
         LiftingBallEnv(ball_density_kg_m3=value)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"ctrl_dt_s": 20}, r"ctrl_dt_s=20.0 is invalid: valid range is \(0, 1\] s .*given in ms\? 20 ms is 0.02 s"),
+        ({"ctrl_dt_s": 1.0, "sim_dt_s": 0.5}, r"sim_dt_s=0.5 is invalid: valid range is \[1e-06, 0.1\] s"),
+    ],
+    ids=["control period in ms", "physics step of half a second"],
+)
+def test_env_periods_outside_their_physical_range_are_refused_with_the_unit(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        StaticBallEnv(**kwargs)
+
+
 @pytest.mark.parametrize("name", ["ctrl_dt_s", "sim_dt_s", "width"])
 def test_env_refuses_a_bool_where_a_number_is_meant(name):
     with pytest.raises(TypeError, match=f"{name}=True"):

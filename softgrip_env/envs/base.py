@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from softgrip_env import ranges
 from softgrip_env.checks import is_integer, is_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
@@ -573,13 +574,11 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
             raise ValueError(f"{label}={value!r} is invalid: it must be a finite number of seconds")
     ctrl_dt_s = float(ctrl_dt_s)
     sim_dt_s = None if sim_dt_s is None else float(sim_dt_s)
-    if not 0.0 < ctrl_dt_s <= 1.0:
-        raise ValueError(f"ctrl_dt_s={ctrl_dt_s!r} is invalid: valid range is (0, 1] s")
+    ranges.CTRL_DT_S.check("ctrl_dt_s", ctrl_dt_s)
     if sim_dt_s is None:
         n = math.ceil(ctrl_dt_s / registry.get(finger_model).default_timestep_s - 1e-9)
         return float(ctrl_dt_s), float(ctrl_dt_s) / n, n
-    if not sim_dt_s > 0.0:
-        raise ValueError(f"sim_dt_s={sim_dt_s!r} is invalid: it must be > 0 s")
+    ranges.SIM_DT_S.check("sim_dt_s", sim_dt_s)
     n = round(ctrl_dt_s / sim_dt_s)
     if n >= 1 and 1e-9 * ctrl_dt_s < abs(n * sim_dt_s - ctrl_dt_s) <= 1e-6 * ctrl_dt_s:
         # a period given in single precision (np.float32(0.002)) is off by its rounding, ~6e-8

@@ -25,6 +25,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from softgrip_env import ranges, units
+from softgrip_env.calibration.fit import FitConfig
 from softgrip_env.checks import InvalidTypeError, check_int, check_real
 from softgrip_env.envs.lifting_ball import LiftingBallEnv
 from softgrip_env.envs.static_ball import StaticBallEnv
@@ -47,6 +48,7 @@ CLASSES = {
     "Yeoh": (Yeoh, YEOH_BASE),
     "ActuationParams": (ActuationParams, {}),
     "SweepConfig": (SweepConfig, {"radial_spacing_m": 0.030, "ball_center_depth_m": 0.046, "mesh": "coarse"}),
+    "FitConfig": (FitConfig, {}),
 }
 """Each public physical dataclass with the keyword arguments that make its defaults complete."""
 

@@ -210,6 +210,32 @@ def test_any_single_field_value_builds_a_valid_object_or_names_the_field_and_a_n
     assert type(stored) is type(default) and math.isfinite(stored) and stored == value
 
 
+@pytest.mark.parametrize("label", list(CLASSES))
+@PROPERTY
+@given(data=st.data())
+def test_any_two_field_values_build_a_valid_object_or_name_one_of_them_and_a_non_empty_range(label, data):
+    """Cross-checks between fields (a wall against the width, the ball against the spacing...) name a
+    field that was changed, and their ranges stay non-empty whatever the other field holds."""
+    cls, base = CLASSES[label]
+    numeric = _numeric_fields(cls, base)
+    picks = data.draw(st.lists(st.sampled_from(numeric), min_size=2, max_size=2, unique_by=lambda f: f[0]))
+    changes = {}
+    for name, default in picks:
+        # around the default: where the cross-checks bite
+        scale = data.draw(st.floats(1e-3, 1e3), label=f"{name} scale")
+        changes[name] = round(default * scale) if isinstance(default, int) else default * scale
+    try:
+        obj = _build(label, **changes)
+    except ValueError as exc:
+        message = str(exc)
+        assert any(name in message for name in changes), message
+        for lo, hi in RANGE.findall(message):
+            assert float(lo) < float(hi), f"empty range ({lo}, {hi}) in: {message}"
+        return
+    for name, value in changes.items():
+        assert getattr(obj, name) == value
+
+
 @PROPERTY
 @given(value=st.floats(1e-9, 0.999))
 def test_a_ball_lighter_than_any_foam_is_refused_before_mujoco_sees_it(value):

@@ -88,7 +88,7 @@ _FIELD_RANGES: dict[str, tuple[float, float, str, bool]] = {
     "neutral_axis_depth_m": (0.0, 0.025, "m", False),
     "contact_timeconst_s": (0.0, 1.0, "s", True),
     "contact_dampratio": (0.0, 10.0, "", True),
-    "contact_dmin": (0.0, 1.0, "", True),
+    "contact_dmin": (0.0, 0.9999, "", True),  # MuJoCo clamps solimp to mjMAXIMP = 0.9999
     "contact_dmax": (0.0, 1.0, "", False),
     "contact_width_m": (0.0, 0.1, "m", True),
     "friction": (0.0, 5.0, "", True),

@@ -25,13 +25,16 @@ Yeoh C20, C30           [-100 MPa, 100 MPa]    the same scale as C10, either sig
 Yeoh D1                 (0, 1e-3] 1/Pa         K0 = 2/D1 above 2 kPa; an Ansys 1/MPa value is caught
 Yeoh D2, D3             [0, 1e-3] 1/Pa         the same scale as D1; 0 leaves the term out
 Poisson ratio           (-1, 0.5)              the thermodynamic bounds of an isotropic solid
-gauge pressure          (0, 1 MPa]             soft actuators burst far below 1 MPa; Pa for kPa caught
+gauge pressure          (0, 1 MPa]             soft actuators burst far below 1 MPa; Pa under kPa caught
+FEM sweep pressure      (0, 10 mu0]            the walls would be stretched past breaking (below)
 stretch                 (0, 20]                no elastomer stretches beyond ~10 (800 % elongation)
 control period          (0, 1 s]               a controller slower than 1 Hz does not grip a ball
 physics step            [1 us, 0.1 s]          1 us: 1e6 steps per simulated second; 0.1 s: no contact
 ======================  =====================  ==========================================================
 
-The FEM adds one bound that depends on the material (:func:`max_sweep_pressure_pa`).
+The FEM sweep's bound depends on the material (:func:`max_sweep_pressure_pa`). The reduced
+finger models' own parameters (stiffness, gains, contact softness, the pressure bound of 1 to
+100 kPa) are bounded beside them, in :mod:`softgrip_env.mjcf.actuation`.
 """
 
 from __future__ import annotations

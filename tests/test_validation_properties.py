@@ -25,6 +25,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from softgrip_env import ranges, units
+from softgrip_env.calibration.fingertip_pad_files import load_fitted_pad
 from softgrip_env.calibration.fit import FitConfig
 from softgrip_env.checks import InvalidTypeError, check_int, check_real
 from softgrip_env.envs.lifting_ball import LiftingBallEnv
@@ -34,6 +35,8 @@ from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.materials import KE_575_U, Yeoh, drucker_stability, nominal_stress_pa
 from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.control import LiftSchedule
+from softgrip_env.mjcf.fingertip_pad import FingertipPad
 
 PROPERTY = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 """Hypothesis settings of this file: enough examples to reach every branch of the checks in a few
@@ -49,6 +52,8 @@ CLASSES = {
     "ActuationParams": (ActuationParams, {}),
     "SweepConfig": (SweepConfig, {"radial_spacing_m": 0.030, "ball_center_depth_m": 0.046, "mesh": "coarse"}),
     "FitConfig": (FitConfig, {}),
+    "LiftSchedule": (LiftSchedule, {"pressure_pa": 30e3}),
+    "FingertipPad": (FingertipPad, {k: v for k, v in dataclasses.asdict(load_fitted_pad()).items()}),
 }
 """Each public physical dataclass with the keyword arguments that make its defaults complete."""
 
@@ -74,7 +79,7 @@ UNIT_SLIPS = [
     for label, (cls, base) in CLASSES.items()
     for name, default in _numeric_fields(cls, base)
     for suffix, factor, slip in (("_m", 1e3, "in mm"), ("c10_pa", 1e-6, "in MPa"), ("d1_per_pa", 1e6, "in 1/MPa"))
-    if name.endswith(suffix)
+    if name.endswith(suffix) and not name.endswith("_per_m")
 ]
 """The slips a user makes: a length in mm where metres are meant, and the Yeoh constants of an
 Ansys material table, which is in MPa (C10 in MPa, D1 in 1/MPa)."""

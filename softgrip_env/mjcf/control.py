@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from softgrip_env import ranges
+from softgrip_env.checks import check_real
 from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
 
 
@@ -23,6 +25,10 @@ class SimulationUnstable(RuntimeError):
 
 LIFT_PROFILES = ("cosine", "linear")
 """Mount height profiles of a :class:`LiftSchedule`: a smooth rise, or one at constant speed."""
+
+
+MAX_PHASE_S = 600.0
+"""Longest phase of a lift schedule (s): a grasp takes seconds, so ten minutes is a unit slip."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,16 +51,16 @@ class LiftSchedule:
     profile: str = "cosine"
 
     def __post_init__(self) -> None:
-        for name in ("close_s", "lift_s", "hold_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} s is invalid: valid range is (0, inf) s")
-        if not (math.isfinite(self.settle_s) and self.settle_s >= 0):
-            raise ValueError(f"settle_s={self.settle_s!r} s is invalid: valid range is [0, inf) s")
-        if not (math.isfinite(self.lift_m) and self.lift_m >= 0):
-            raise ValueError(f"lift_m={self.lift_m!r} m is invalid: valid range is [0, inf) m")
-        if not (math.isfinite(self.pressure_pa) and self.pressure_pa >= 0):
-            raise ValueError(f"pressure_pa={self.pressure_pa!r} Pa is invalid: valid range is [0, inf) Pa")
+        # durations of a grasp are seconds; 10 minutes is far beyond any and catches a value in ms
+        for name, lo_open in (("close_s", True), ("settle_s", False), ("lift_s", True), ("hold_s", True)):
+            value = check_real(name, getattr(self, name), 0.0, MAX_PHASE_S, unit="s", lo_open=lo_open)
+            object.__setattr__(self, name, value)
+        lift = check_real(
+            "lift_m", self.lift_m, 0.0, ranges.GRIPPER_SIZE_M.hi, unit="m", reason="a lift of the gripper"
+        )
+        object.__setattr__(self, "lift_m", lift)
+        pressure = check_real("pressure_pa", self.pressure_pa, 0.0, ranges.GAUGE_PRESSURE_PA.hi, unit="Pa")
+        object.__setattr__(self, "pressure_pa", pressure)
         if self.profile not in LIFT_PROFILES:
             raise ValueError(f"profile={self.profile!r} is invalid: valid values are {LIFT_PROFILES}")
 

@@ -68,6 +68,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from softgrip_env import ranges
 from softgrip_env.checks import check_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
@@ -98,9 +99,12 @@ PROBE_RADIUS_M = 5.0 * MM
 """Radius of the temporary sphere that touches each pad while its inverse weight is measured (m)."""
 
 
-def _check_range(obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> None:
+def _check_range(
+    obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False, reason: str = ""
+) -> None:
     """Check ``obj.name`` with :func:`softgrip_env.checks.check_real` and store it as a plain float."""
-    object.__setattr__(obj, name, check_real(name, getattr(obj, name), lo, hi, lo_open=lo_open, hi_open=hi_open))
+    value = check_real(name, getattr(obj, name), lo, hi, lo_open=lo_open, hi_open=hi_open, reason=reason)
+    object.__setattr__(obj, name, value)
 
 
 def mujoco_impedance(penetration_m: float | np.ndarray, solimp: tuple[float, ...]) -> np.ndarray:
@@ -176,16 +180,35 @@ class FingertipPad:
     source: str = "unfitted"
 
     def __post_init__(self) -> None:
-        _check_range(self, "radius_m", 0.0, math.inf, lo_open=True, hi_open=True)
-        _check_range(self, "wall_thickness_m", 0.0, self.radius_m, lo_open=True, hi_open=True)
-        _check_range(self, "length_m", 0.0, math.inf, lo_open=True, hi_open=True)
-        _check_range(self, "young_modulus_pa", 0.0, math.inf, lo_open=True, hi_open=True)
-        p_max = 2.0 * self.wall_thickness_m * self.young_modulus_pa / self.radius_m
-        _check_range(self, "initial_pressure_pa", 0.0, p_max, hi_open=True)
+        # a pad on a finger: its sizes are those of a finger's parts (softgrip_env.ranges)
+        r_max = ranges.FINGER_FEATURE_M.hi
+        _check_range(self, "radius_m", 0.0, r_max, lo_open=True, reason=ranges.FINGER_FEATURE_M.reason)
+        r = self.radius_m
+        _check_range(
+            self, "wall_thickness_m", 0.0, r, lo_open=True, hi_open=True, reason=f"thinner than radius_m={r!r}"
+        )
+        _check_range(self, "length_m", 0.0, ranges.FINGER_SECTION_M.hi, lo_open=True, reason="across a finger")
+        _check_range(self, "young_modulus_pa", 0.0, 6 * ranges.YEOH_C10_PA.hi, lo_open=True, reason="an elastomer")
+        p_max = 2.0 * self.wall_thickness_m * self.young_modulus_pa / r
+        _check_range(
+            self,
+            "initial_pressure_pa",
+            0.0,
+            p_max,
+            hi_open=True,
+            reason=f"below 2 wall_thickness_m young_modulus_pa / radius_m = 2 x {self.wall_thickness_m!r} x "
+            f"{self.young_modulus_pa!r} / {r!r}",
+        )
         # The inflated arc passes through the cover's edges and bulges below the semicircle.
-        _check_range(self, "inflated_depth_m", self.radius_m * (1.0 - 1e-9), 10.0 * self.radius_m)
-        semicircle = 0.5 * math.pi * self.radius_m**2
-        _check_range(self, "fluid_area_m2", semicircle * (1.0 - 1e-9), 100.0 * semicircle)
+        _check_range(self, "inflated_depth_m", r * (1.0 - 1e-9), 10.0 * r, reason=f"1 to 10 times radius_m={r!r}")
+        semicircle = 0.5 * math.pi * r**2
+        _check_range(
+            self,
+            "fluid_area_m2",
+            semicircle * (1.0 - 1e-9),
+            100.0 * semicircle,
+            reason=f"1 to 100 times the half disc of radius_m={r!r}",
+        )
         _check_range(self, "fluid_density_kg_m3", 0.0, 25e3)
         _check_range(self, "wall_density_kg_m3", 0.0, 25e3)
         _check_range(self, "contact_stiffness_n_per_m", 0.0, math.inf, lo_open=True, hi_open=True)

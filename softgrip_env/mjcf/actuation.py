@@ -48,12 +48,13 @@ Default values: a physical estimate, before calibration
 from __future__ import annotations
 
 import json
-import math
+import warnings
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from softgrip_env import paths
+from softgrip_env.checks import InvalidTypeError, check_real
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.mjcf.finger_models import registry
 
@@ -66,6 +67,10 @@ DEFAULT_MAX_PRESSURE_PA = 60e3
 MAX_PRESSURE_LIMIT_PA = 100e3
 """Largest configurable pressure bound (Pa): soft pneumatic fingers run below 100 kPa gauge."""
 
+MIN_PRESSURE_LIMIT_PA = 1e3
+"""Smallest configurable pressure bound (Pa): 1 kPa (10 cm of water) bends no soft finger, so a
+smaller bound is a value in kPa given as Pa."""
+
 DEFAULT_FINGER_LENGTH_M = FingerGeometry().length_m
 """Length of the default finger (m): the ``L`` that ``ActuationParams`` checks the gain pole with."""
 
@@ -74,18 +79,31 @@ MAX_MOMENT_GAIN_PER_RAD_M3 = 1e-3
 ``moment_per_pressure_m3``; the pole check (module docstring) bounds it tighter from above."""
 
 
-def _finite(name: str, value: float, lo: float, hi: float, *, lo_open: bool = False) -> None:
-    ok = isinstance(value, int | float) and math.isfinite(value)
-    ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
-    if not ok:
-        bracket = "(" if lo_open else "["
-        raise ValueError(f"{name}={value!r} is invalid: valid range is {bracket}{lo}, {hi}]")
+_FIELD_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "bending_stiffness_n_m2": (0.0, 100.0, "N m^2", True),
+    "moment_per_pressure_m3": (0.0, 1e-3, "m^3", True),
+    "moment_gain_per_rad_m3": (-MAX_MOMENT_GAIN_PER_RAD_M3, MAX_MOMENT_GAIN_PER_RAD_M3, "m^3/rad", False),
+    "pressure_time_constant_s": (0.0, 10.0, "s", True),
+    "damping_ratio": (0.0, 10.0, "", False),
+    "neutral_axis_depth_m": (0.0, 0.025, "m", False),
+    "contact_timeconst_s": (0.0, 1.0, "s", True),
+    "contact_dampratio": (0.0, 10.0, "", True),
+    "contact_dmin": (0.0, 0.9999, "", True),  # MuJoCo clamps solimp to mjMAXIMP = 0.9999
+    "contact_dmax": (0.0, 1.0, "", False),
+    "contact_width_m": (0.0, 0.1, "m", True),
+    "friction": (0.0, 5.0, "", True),
+    "max_pressure_pa": (MIN_PRESSURE_LIMIT_PA, MAX_PRESSURE_LIMIT_PA, "Pa", False),
+}
+"""Valid range of each numeric ``ActuationParams`` field: (lo, hi, unit, lo excluded). The upper
+bounds are plausibility bounds ten or more times beyond any fitted value; ``max_pressure_pa`` is
+bounded by :data:`MIN_PRESSURE_LIMIT_PA` and :data:`MAX_PRESSURE_LIMIT_PA`, so a bound given in kPa
+where Pa are meant is caught."""
 
 
 def moment_gain_pole_per_rad_m3(bending_stiffness_n_m2: float, finger_length_m: float, max_pressure_pa: float) -> float:
     """``moment_gain_per_rad_m3`` at which the affine gain diverges at full pressure (m^3/rad):
     ``bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)`` (module docstring)."""
-    _finite("finger_length_m", finger_length_m, 0.0, math.inf, lo_open=True)
+    check_real("finger_length_m", finger_length_m, 0.0, lo_open=True, unit="m")
     return bending_stiffness_n_m2 / (finger_length_m * max_pressure_pa)
 
 
@@ -130,20 +148,15 @@ class ActuationParams:
 
     def __post_init__(self) -> None:
         registry.check_name(self.finger_model)
-        _finite("bending_stiffness_n_m2", self.bending_stiffness_n_m2, 0.0, 100.0, lo_open=True)
-        _finite("moment_per_pressure_m3", self.moment_per_pressure_m3, 0.0, 1e-3, lo_open=True)
-        max_gain = MAX_MOMENT_GAIN_PER_RAD_M3
-        _finite("moment_gain_per_rad_m3", self.moment_gain_per_rad_m3, -max_gain, max_gain)
-        _finite("pressure_time_constant_s", self.pressure_time_constant_s, 0.0, 10.0, lo_open=True)
-        _finite("damping_ratio", self.damping_ratio, 0.0, 10.0)
-        _finite("neutral_axis_depth_m", self.neutral_axis_depth_m, 0.0, 0.025)
-        _finite("contact_timeconst_s", self.contact_timeconst_s, 0.0, 1.0, lo_open=True)
-        _finite("contact_dampratio", self.contact_dampratio, 0.0, 10.0, lo_open=True)
-        _finite("contact_dmin", self.contact_dmin, 0.0, 1.0, lo_open=True)
-        _finite("contact_dmax", self.contact_dmax, self.contact_dmin, 1.0)
-        _finite("contact_width_m", self.contact_width_m, 0.0, 0.1, lo_open=True)
-        _finite("friction", self.friction, 0.0, 5.0, lo_open=True)
-        _finite("max_pressure_pa", self.max_pressure_pa, 0.0, MAX_PRESSURE_LIMIT_PA, lo_open=True)
+        if not isinstance(self.source, str):
+            raise InvalidTypeError(f"source={self.source!r} is invalid: it must be a string")
+        for name, (lo, hi, unit, lo_open) in _FIELD_RANGES.items():
+            reason = ""
+            if name == "contact_dmax":
+                # solimp's impedance rises from dmin to dmax
+                lo, lo_open, reason = self.contact_dmin, False, f"at least contact_dmin={self.contact_dmin!r}"
+            value = check_real(name, getattr(self, name), lo, hi, unit=unit, lo_open=lo_open, reason=reason)
+            object.__setattr__(self, name, value)
         self.check_moment_gain(DEFAULT_FINGER_LENGTH_M)
 
     def moment_gain_limit_per_rad_m3(self, finger_length_m: float) -> float:
@@ -197,20 +210,62 @@ class ActuationParams:
         return cls(**data)
 
 
+FITTED_FILE_FORMAT = "softgrip_env fitted actuation v1"
+"""The ``"format"`` of a fitted actuation file (written by ``softgrip calibrate``)."""
+
+REQUIRED_FILE_PARAMS = (
+    "finger_model",
+    "bending_stiffness_n_m2",
+    "moment_per_pressure_m3",
+    "moment_gain_per_rad_m3",
+    "neutral_axis_depth_m",
+)
+"""Keys an actuation file's ``"params"`` must have: the finger model and the quantities a
+calibration fits (:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fit_fields`). Without
+them the file would silently build the physical estimate."""
+
+
+class ActuationFileWarning(UserWarning):
+    """An actuation file leaves out parameters that have a documented default; the warning names them."""
+
+
 def load_actuation_file(path: str | Path) -> ActuationParams:
     """Read ``ActuationParams`` from a fitted-parameter JSON file (its ``"params"`` object).
 
+    Schema: a JSON object whose ``"params"`` object holds every key of :data:`REQUIRED_FILE_PARAMS`;
+    any other ``ActuationParams`` field it leaves out takes its documented default (the class
+    attributes above: contact softness, friction, damping, pressure lag and bound) with an
+    :class:`ActuationFileWarning` naming them, and ``"source"`` defaults to the file's name. A
+    ``"format"``, where given, must be :data:`FITTED_FILE_FORMAT`.
+
     Raises:
-        ValueError: the file is not a fitted-parameter file or its values are invalid.
+        ValueError: the file cannot be read as JSON, is not a fitted-parameter file, lacks a
+            required key, has an unknown key or an invalid value; the message names the file.
     """
     path = Path(path)
     try:
         data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"actuation file {path}: cannot be read as JSON ({exc})") from exc
     if not isinstance(data, dict) or not isinstance(data.get("params"), dict):
         raise ValueError(f"actuation file {path}: no 'params' object")
+    if "format" in data and data["format"] != FITTED_FILE_FORMAT:
+        raise ValueError(f"actuation file {path}: format={data['format']!r} is not {FITTED_FILE_FORMAT!r}")
     params = dict(data["params"])
+    missing = [k for k in REQUIRED_FILE_PARAMS if k not in params]
+    if missing:
+        raise ValueError(
+            f"actuation file {path}: 'params' lacks the required key(s) {missing}; required: "
+            f"{list(REQUIRED_FILE_PARAMS)}"
+        )
+    defaulted = [f.name for f in fields(ActuationParams) if f.name not in params and f.name != "source"]
+    if defaulted:
+        warnings.warn(
+            f"actuation file {path}: 'params' leaves out {defaulted}; they take the documented defaults of "
+            f"ActuationParams ({', '.join(f'{k}={getattr(ActuationParams, k)!r}' for k in defaulted)})",
+            ActuationFileWarning,
+            stacklevel=2,
+        )
     params.setdefault("source", str(path.name))
     try:
         return ActuationParams.from_dict(params)

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 ELASTOMER_YOUNG_MODULUS_RANGE_PA = (1e4, 1e8)
 """Young's moduli a fingertip wall may have (Pa): 10 kPa (the softest gels) to 100 MPa (hard
@@ -23,6 +24,7 @@ __all__ = [
     "ELASTOMER_YOUNG_MODULUS_RANGE_PA",
     "ball_depth_range_m",
     "check_flag",
+    "text_file_flag",
     "integer",
     "number",
     "range_text",
@@ -104,3 +106,19 @@ def ball_depth_range_m() -> tuple[float, float]:
 
     g = GripperGeometry()
     return g.ball_radius_m, g.mount_height_m - g.ball_radius_m - g.base_plate_thickness_m
+
+
+@contextmanager
+def text_file_flag(flag: str, path: object, kind: str = "JSON") -> Iterator[None]:
+    """Name ``flag`` when the file it gave is not UTF-8 text: a ``UnicodeDecodeError`` raised inside
+    (directly, or as the cause of a reader's ``ValueError``) becomes one ``ValueError`` naming the
+    flag, the file and what it should have been."""
+    try:
+        yield
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{flag}={path}: not a UTF-8 {kind} text file ({exc.reason})") from None
+    except ValueError as exc:
+        cause = exc.__cause__
+        if isinstance(cause, UnicodeDecodeError):
+            raise ValueError(f"{flag}={path}: not a UTF-8 {kind} text file ({cause.reason})") from None
+        raise

@@ -26,6 +26,7 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
 from softgrip_env.calibration.fit import FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
+from softgrip_env.cli_args import text_file_flag
 from softgrip_env.io_utils import OutputFiles, atomic_save_png, atomic_write_json, check_writable_file
 from softgrip_env.mjcf.actuation import ActuationParams, load_actuation_file
 from softgrip_env.mjcf.finger_models import registry
@@ -194,10 +195,8 @@ def run_from_args(args: argparse.Namespace) -> int:
             raise ValueError(
                 f"--sweep={path}: not a UTF-8 text CSV ({exc.reason}); no fitted file was written"
             ) from None
-    try:
+    with text_file_flag("--initial", args.initial):
         initial = load_actuation_file(args.initial) if args.initial else ActuationParams(finger_model=args.finger_model)
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"--initial={args.initial}: not a UTF-8 JSON text file ({exc.reason})") from None
     cfg = FitConfig(finger_model=args.finger_model, fit_fields=fields)
     t0 = time.perf_counter()
     with OutputFiles(out.parent, out.name, last=(out.name,)) as stage:

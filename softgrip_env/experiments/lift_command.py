@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
-from softgrip_env.cli_args import check_flag, number, spacing_range_m
+from softgrip_env.cli_args import check_flag, number, spacing_range_m, text_file_flag
 from softgrip_env.envs.lifting_ball import DEFAULT_BALL_DENSITY_KG_M3
 from softgrip_env.experiments.common import max_pressure_pa
 from softgrip_env.experiments.lift_outputs import LIFT_FILES, write_lift_outputs
@@ -56,10 +56,8 @@ def check_pressure_flag(flag: str, pressure_kpa: float, actuation_file: str | No
 
     Reading the actuation file here also refuses a file that is not JSON text before anything runs.
     """
-    try:
+    with text_file_flag("--actuation-file", actuation_file):
         limit_kpa = max_pressure_pa(actuation_file, finger_model) / units.KPA
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"--actuation-file={actuation_file}: not a UTF-8 JSON text file ({exc.reason})") from None
     source = actuation_file or f"the {finger_model} model's default actuation"
     check_flag(flag, pressure_kpa, 0.0, limit_kpa, "kPa", why=f"max_pressure_pa of {source}")
 

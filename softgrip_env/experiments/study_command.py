@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.cli_args import text_file_flag
 from softgrip_env.experiments.common import max_pressure_pa
 from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
 from softgrip_env.experiments.manifest import write_manifest
@@ -153,12 +154,8 @@ def run_from_args(args: argparse.Namespace) -> int:
         raise ValueError(refused)
     finger_model = args.finger_model or registry.DEFAULT_FINGER_MODEL
     if args.actuation_file is not None:
-        try:
+        with text_file_flag("--actuation-file", args.actuation_file):
             max_pressure_pa(args.actuation_file, finger_model)
-        except UnicodeDecodeError as exc:
-            raise ValueError(
-                f"--actuation-file={args.actuation_file}: not a UTF-8 JSON text file ({exc.reason})"
-            ) from None
     if args.fem_sweeps is not None and not args.fem_sweeps.is_dir():
         raise ValueError(f"--fem-sweeps={args.fem_sweeps} is not a folder: give the folder holding ball_rs<RS>.csv")
     if args.which == "static-ball":

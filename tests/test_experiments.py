@@ -289,7 +289,7 @@ def test_a_pressure_above_the_actuations_max_is_refused(make, name, tmp_path):
     actuation file whose max_pressure_pa is 30 kPa raises ValueError naming the parameter, its value
     and the range [0, 30000] Pa."""
     f = _actuation_file(tmp_path, max_pressure_pa=30e3)
-    with pytest.raises(ValueError, match=name + r"=40000.0 Pa is invalid: valid range is [\[(]0, 30000\] Pa"):
+    with pytest.raises(ValueError, match=name + r"=40000.0 is invalid: valid range is [\[(]0, 30000\] Pa"):
         make(f)
 
 
@@ -335,3 +335,11 @@ def test_study_command_refuses_an_option_that_does_not_apply(argv, flag, capsys,
     assert cli_main(["study", *argv, "--out", str(tmp_path / "out")]) == 2
     assert flag in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_boolean_pressure_is_refused_and_a_numpy_scalar_accepted():
+    """True is not 1 Pa: the experiment configs refuse booleans where a pressure is meant and take
+    numpy scalars as the numbers they are."""
+    with pytest.raises(ValueError, match="pressure_pa=True"):
+        LiftConfig(pressure_pa=True)
+    assert LiftConfig(pressure_pa=np.float32(20e3)).pressure_pa == pytest.approx(20e3)

@@ -9,9 +9,9 @@ a batch's divergence is checked by :mod:`softgrip_env.mjcf.staircase`.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
+from softgrip_env.checks import check_real
 from softgrip_env.mjcf.builder import resolve_actuation
 
 
@@ -26,12 +26,5 @@ def max_pressure_pa(actuation_file: str | Path | None, finger_model: str) -> flo
 
 def check_pressure_pa(name: str, value: float, limit_pa: float, *, allow_zero: bool = True) -> None:
     """Raise ``ValueError`` naming ``name`` unless ``value`` (Pa) lies in ``[0, limit_pa]`` (``(0, ...]``
-    when ``allow_zero`` is False)."""
-    v = float(value)
-    ok = math.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0) and v <= limit_pa
-    if not ok:
-        bracket = "[" if allow_zero else "("
-        raise ValueError(
-            f"{name}={value!r} Pa is invalid: valid range is {bracket}0, {limit_pa:g}] Pa "
-            "(max_pressure_pa of the actuation)"
-        )
+    when ``allow_zero`` is False); booleans are refused, numpy scalars accepted."""
+    check_real(name, value, 0.0, limit_pa, unit="Pa", lo_open=not allow_zero, reason="max_pressure_pa of the actuation")

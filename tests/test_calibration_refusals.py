@@ -214,3 +214,22 @@ def test_a_broken_surrogates_object_in_an_actuation_file_names_the_file(tmp_path
     path = _write(tmp_path, json.dumps(data), "act.json")
     with pytest.raises(ValueError, match=r"act.json: surrogate 'finger_vm_avg_pa' has 1 coefficients"):
         surrogates_for(path, "chain")
+
+
+def test_a_fit_with_gravity_simulates_the_hanging_fingers_inward_sag_like_the_fem():
+    """FitConfig(gravity=True), for sweeps of the physical load case: at 5 kPa the fitted chain's tip
+    moves further inward with gravity than without (+dx), as the FEM's does (3.69 mm physical against
+    2.87 mm in the paper's case: the base layer's weight bends the hanging finger towards the axis)."""
+    from softgrip_env.calibration.fit import FitConfig, SweepCase, SweepSimulator
+    from softgrip_env.mjcf.actuation import default_actuation
+
+    params = default_actuation("chain")
+    case = [SweepCase(spacing_m=None, pressure_pa=np.array([5e3]))]
+    tips = {}
+    for gravity in (False, True):
+        cfg = FitConfig(finger_model="chain", gravity=gravity)
+        sim = SweepSimulator("chain", case, hold_s=cfg.hold_s, gravity=cfg.gravity)
+        tips[gravity] = sim.run([params])[0][0].tip_disp_m[0, 0]
+    assert tips[True] > tips[False] + 0.1e-3  # 0.1 mm: well above the staircase's settling noise
+    with pytest.raises(ValueError, match="gravity"):
+        FitConfig(gravity="yes")

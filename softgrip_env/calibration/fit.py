@@ -62,7 +62,7 @@ from mujoco import minimize
 
 from softgrip_env import units
 from softgrip_env.calibration.data import Sweep
-from softgrip_env.checks import InvalidTypeError, check_int, check_real
+from softgrip_env.checks import InvalidTypeError, check_bool, check_int, check_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams, moment_gain_pole_per_rad_m3
@@ -136,6 +136,8 @@ class FitConfig:
             a contact solver and a finite settling time, so they carry noise far above machine
             precision; a step of 1e-4 keeps the Jacobian clear of it.
         gripper: layout for the simulations (the spacing is taken from each sweep); None: default.
+        gravity: simulate with gravity, for sweeps of a load case that has it (the physical one);
+            the paper's load case has none.
     """
 
     finger_model: str = registry.DEFAULT_FINGER_MODEL
@@ -150,6 +152,7 @@ class FitConfig:
     xtol: float = 1e-5
     fd_step: float = 1e-4
     gripper: GripperGeometry | None = None
+    gravity: bool = False
 
     def __post_init__(self) -> None:
         registry.check_name(self.finger_model)
@@ -181,6 +184,7 @@ class FitConfig:
         put("fd_step", check_real("fd_step", self.fd_step, 0.0, 0.1, lo_open=True))
         if self.gripper is not None and not isinstance(self.gripper, GripperGeometry):
             raise InvalidTypeError(f"gripper={self.gripper!r} is invalid: it must be a GripperGeometry or None")
+        put("gravity", check_bool("gravity", self.gravity))
 
 
 @dataclass
@@ -501,6 +505,7 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
         [SweepCase(spacing_m=s.spacing_m, pressure_pa=s.pressure_pa) for s in sweeps],
         hold_s=cfg.hold_s,
         gripper=cfg.gripper,
+        gravity=cfg.gravity,
     )
     r0 = residual_vector(sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg)
     current = initial

@@ -7,7 +7,10 @@
   ``import softgrip_env; import gymnasium as gym; gym.make("SoftGrip/...")`` works in either
   order, and a user of :mod:`softgrip_env.fem` (which needs no Gymnasium) never loads it;
 * the public names below are imported on first use, so ``MUJOCO_GL`` can still be chosen after
-  importing the package (mujoco reads it when it is imported).
+  importing the package (mujoco reads it when it is imported);
+* torch (triton) and OpenGL rendering can share the process in any import order: when mujoco is
+  imported under ``MUJOCO_GL=osmesa``, or a renderer is made, triton's LLVM is loaded before Mesa's
+  (:mod:`softgrip_env._llvm_preload` says why).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import importlib
 from typing import Any
 
 from softgrip_env._gym_hook import register_when_gymnasium_loads
+from softgrip_env._llvm_preload import preload_before_mujoco_import
 from softgrip_env._version import __version__
 
 __all__ = ["ActuationParams", "FingerGeometry", "GripperGeometry", "__version__", "build_model"]
@@ -37,3 +41,4 @@ def __getattr__(name: str) -> Any:
 
 
 register_when_gymnasium_loads()
+preload_before_mujoco_import()

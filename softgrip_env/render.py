@@ -3,6 +3,10 @@
 Rendering needs an OpenGL backend chosen *before* ``mujoco`` is imported: set ``MUJOCO_GL``
 to ``osmesa`` (or ``egl``) in the environment. The CLI and the tests do that; the library
 never does. imageio is imported inside the functions that write files.
+
+Before the first renderer is made, triton's LLVM (if torch is installed) is loaded ahead of the
+one Mesa's driver brings in, so that a training script can import torch after rendering
+(:mod:`softgrip_env._llvm_preload`).
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from softgrip_env._llvm_preload import preload_for_rendering
 from softgrip_env.io_utils import AtomicOutput
 
 
@@ -27,6 +32,7 @@ class FrameRenderer:
 
     def __init__(self, model: mujoco.MjModel, width: int = 640, height: int = 480, *, fast: bool = False):
         self.model = model
+        preload_for_rendering()  # before the GL context: EGL and GLX load Mesa's LLVM there
         self._renderer = mujoco.Renderer(model, height=height, width=width)
         if fast:
             self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False

@@ -11,13 +11,35 @@ the builder agree.
 
 What a step computes
 --------------------
-Every step validates the action (two reductions in the common in-range case), writes the
-controls, advances ``n_substeps`` physics steps in one ``mujoco.mj_step(..., nstep=n_substeps)``
-call, checks MuJoCo's divergence warning counters, reads the per-finger normal forces from
-three MuJoCo contact sensors (one slice of ``sensordata``, no Python loop over contacts), and
-builds the observation, the reward terms and a small ``info`` dict through precomputed ids and
-cached numpy views of ``MjData``'s buffers. The tasks add their own keys; anything costlier (the
-surface deformation measure of StaticBall) is opt-in and documented by the task.
+Every step validates the action (two comparisons in the common in-range case), writes the
+controls, advances ``n_substeps`` physics steps and builds the observation in a preallocated
+array, through precomputed ids and numpy views of ``MjData``'s buffers: no Python loop over
+contacts, about twenty small numpy operations in all. The tasks add their own keys to a small
+``info`` dict; anything costlier (the surface deformation measure of StaticBall) is opt-in and
+documented by the task.
+
+One time instant
+----------------
+``mj_step`` computes positions, contacts, contact forces and sensors from the state at the start
+of the step and then integrates, so after it ``qpos``, ``qvel`` and ``act`` are one physics step
+ahead of ``xpos``, ``site_xpos``, ``ten_length`` and ``sensordata``. Every observed quantity (and
+every ``info`` value and reward term derived from the physics) is therefore taken at the start of
+the control step's last physics substep, the instant where MuJoCo computed the positions and
+forces: the env runs ``n_substeps - 1`` substeps, copies the chamber pressures (``act``), the
+object and mount velocities (``qvel``) and the mount height (``qpos``) of that instant, and runs the
+last substep, whose sensors (bend angles, tip and object positions relative to the mount, contact
+normal forces) are of the same instant. After ``reset`` everything is of the reset state
+(``mj_forward``). Reading all of it at the end of the step instead would need a second
+``mj_forward`` per control step, about as costly as a physics step.
+
+Copies and state
+----------------
+``pickle``, ``copy.deepcopy`` and cloudpickle copy the model, the data, the task's state and the
+RNG; the numpy views and the renderer are not copied but made again for the copy (the renderer
+when it first renders), so a copy continues exactly like the original, also after ``render()``.
+``get_state()`` returns the full physics state (``mj_getState`` with ``mjSTATE_INTEGRATION``),
+MuJoCo's warning counters, the task's own state and the RNG's state; ``set_state`` restores them,
+so the env continues bit for bit as it did from the moment the state was taken.
 
 Failures
 --------
@@ -30,6 +52,7 @@ to its bounds, so infinity is caught as well as NaN), returns ``truncated=True``
 
 from __future__ import annotations
 
+import copy
 import inspect
 import math
 import os
@@ -64,6 +87,8 @@ CONTACT_SLOTS = 4
 """Finger-object contacts counted per finger (the strongest ones): a chain finger touches a ball
 with one or two links, a rod finger with a few edges."""
 
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What :meth:`SoftGripEnv.get_state` takes of the physics: everything the integration reads."""
 _DATA_FORCE = 2  # mjtConDataType bit: the contact force in the contact frame (normal first)
 _REDUCE_MAXFORCE = 2  # mjtConReduce: the strongest contacts first
 
@@ -78,7 +103,7 @@ class ObservationTerm:
         fixed_size: values that do not depend on the finger count (dimensionless count).
         per_finger: values per finger (dimensionless count); the size is ``fixed_size + per_finger * n``.
         bounds: (low, high) of every value, in the part's unit; the observation is clipped to them.
-        getter: ``env -> values``, read after the physics (floats, flattened in this order).
+        source: where the values come from (the step writes them there; see the module docstring).
         lift_only: the part exists only in tasks with a mount command (``HAS_LIFT``).
     """
 
@@ -86,7 +111,7 @@ class ObservationTerm:
     fixed_size: int
     per_finger: int
     bounds: tuple[float, float]
-    getter: Callable[[SoftGripEnv], Any]
+    source: str
     lift_only: bool = False
 
     def size(self, n_fingers: int) -> int:
@@ -187,6 +212,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             timestep_s=self._sim_dt_s,
         )
         self._add_contact_sensors(spec)
+        self._add_observation_sensors(spec)
         self._edit_spec(spec)
         self.model: mujoco.MjModel = spec.compile()
         self.data: mujoco.MjData = mujoco.MjData(self.model)
@@ -202,30 +228,143 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(sum(self.action_structure.values()),), dtype=np.float32)
         self._n_pressure_actions = n_p
         terms = self._observation_terms()
-        self._obs_getters = tuple(t.getter for t in terms)
         self.observation_structure: dict[str, int] = {t.name: t.size(self.n_fingers) for t in terms}
         self._obs_low = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[0]) for t in terms])
         self._obs_high = np.concatenate([np.full(t.size(self.n_fingers), t.bounds[1]) for t in terms])
         n_obs = self._obs_low.size
+        names_in_order = list(self.observation_structure)
+        kin_parts = ["bend_angle_rad", "tip_pos_m", "object_pos_m"]
+        start = names_in_order.index(kin_parts[0])
+        if names_in_order[start : start + 3] != kin_parts:
+            raise RuntimeError(f"the observation parts {kin_parts} must follow each other, got {names_in_order}")
+        offset = sum(self.observation_structure[k] for k in names_in_order[:start])
+        self._obs_kinematics_slice = slice(offset, offset + sum(self.observation_structure[k] for k in kin_parts))
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float64)
         self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
 
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
-        self._terms: list[tuple[str, float, float, Callable[[], float]]] = []
-        for term, weight in self.reward_weights.items():
-            fn, sign = self._term_method(term)
-            self._terms.append((f"reward_{term}", weight, sign, fn))
 
         self._p_cmd_pa = np.zeros(self.n_fingers)
-        self._forces_n: np.ndarray = np.zeros(self.n_fingers)
+        self._p_pa = np.zeros(self.n_fingers)  # filtered chamber pressures at the observed instant (Pa)
+        self._obs = np.zeros(n_obs)  # the observation, written in place every step
         self._mount_target_m: float = 0.0
         self._unstable = False
         self._unstable_warnings: dict[str, int] = {}
         self._last_obs = np.zeros(n_obs)
         self._last_info: dict[str, Any] = {}
-        sizes = {t.name: int(np.size(t.getter(self))) for t in terms}
-        if sizes != self.observation_structure:
-            raise RuntimeError(f"observation getters give sizes {sizes}, declared {self.observation_structure}")
+        self._bind_views()
+
+    # ------------------------------------------------------------------ copies
+    _UNCOPIED: ClassVar[tuple[str, ...]] = ("_renderer",)
+    """Attributes a copy does not take: the renderer (a GL context) is made again on the copy's first render."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The env's attributes for pickle, deepcopy and cloudpickle, less the renderer and the views
+        into ``MjData`` (made again by ``__setstate__`` on the copy's own buffers)."""
+        state = {k: v for k, v in self.__dict__.items() if k not in self._view_names and k not in self._UNCOPIED}
+        state["_renderer"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Make the numpy views of ``self.data``'s and ``self._obs``'s buffers and the reward term table
+        (bound methods), and remember their names (a copy leaves them out); run at construction and
+        on every copy."""
+        before = set(self.__dict__)
+        self._make_views()
+        self._view_names = frozenset(set(self.__dict__) - before) | {"_view_names"}
+
+    def _make_views(self) -> None:
+        """Hook: set the attributes that :meth:`_bind_views` makes (subclasses extend it, calling super)."""
+        d, obs = self.data, self._obs
+        # MjData never reallocates its buffers, so these views stay valid for the life of self.data
+        self._v_act, self._v_qpos, self._v_qvel = d.act, d.qpos, d.qvel
+        self._v_sensor, self._v_warn, self._v_ctrl = d.sensordata, d.warning.number, d.ctrl
+        self._v_p_act = _view_or_index(d.act, self._p_act_adr)
+        self._v_p_ctrl = _view_or_index(d.ctrl, self._p_ids)
+        self._v_normal = d.sensordata[self._force_slice].reshape(self.n_fingers, CONTACT_SLOTS, 3)[:, :, 0]
+        self._v_kinematics = d.sensordata[self._kinematics_slice]
+        parts = self.split_observation(obs)
+        self._o_pressure = parts["chamber_pressure_fraction"]
+        self._o_kinematics = obs[self._obs_kinematics_slice]
+        self._o_object_vel = parts["object_vel_m_s"]
+        self._o_mount = parts["mount_height_m"]
+        self._o_target = parts.get("mount_target_m")
+        self._forces_n: np.ndarray = parts["contact_force_n"]  # the force part of the observation itself
+        self._terms: list[tuple[str, float, float, Callable[[], float]]] = []
+        for term, weight in self.reward_weights.items():
+            fn, sign = self._term_method(term)
+            self._terms.append((f"reward_{term}", weight, sign, fn))
+
+    def get_state(self) -> dict[str, Any]:
+        """The env's whole state (a new, independent and picklable dict).
+
+        Returns:
+            ``{"physics": ...}``: MuJoCo's integration state (``mj_getState`` with
+            ``mjSTATE_INTEGRATION``: time, qpos, qvel, act, warm start, controls, mocap poses ...),
+            ``"warnings"``: MuJoCo's warning counters, ``"task"``: the task's own state (commands,
+            last observation and info, and each task's episode variables), ``"rng"``: the state of
+            ``np_random``. :meth:`set_state` restores it.
+        """
+        m, d = self.model, self.data
+        physics = np.empty(mujoco.mj_stateSize(m, _STATE_SPEC))
+        mujoco.mj_getState(m, d, physics, _STATE_SPEC)
+        return {
+            "env": type(self).__name__,
+            "physics": physics,
+            "warnings": d.warning.number.copy(),
+            "task": copy.deepcopy(self._task_state()),
+            "rng": copy.deepcopy(self.np_random.bit_generator.state),
+        }
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Restore a state from :meth:`get_state` of an env made with the same arguments; the env then
+        continues bit for bit as the one that gave the state did from that moment.
+
+        Raises:
+            ValueError: a state of another task or of a model of another size.
+        """
+        if not isinstance(state, Mapping) or state.get("env") != type(self).__name__:
+            got = state.get("env") if isinstance(state, Mapping) else type(state).__name__
+            raise ValueError(f"state is of {got!r}: expected a get_state() of {type(self).__name__}")
+        m, d = self.model, self.data
+        physics = np.asarray(state["physics"], dtype=np.float64)
+        size = mujoco.mj_stateSize(m, _STATE_SPEC)
+        if physics.shape != (size,):
+            raise ValueError(f"state['physics'] has shape {physics.shape}: expected ({size},) for this model")
+        self._set_task_state(copy.deepcopy(dict(state["task"])))
+        mujoco.mj_setState(m, d, physics, _STATE_SPEC)
+        mujoco.mj_forward(m, d)  # derived quantities (for render) of the restored state
+        mujoco.mj_setState(m, d, physics, _STATE_SPEC)  # and the state itself exactly as it was
+        d.warning.number[:] = state["warnings"]
+        self.np_random.bit_generator.state = copy.deepcopy(state["rng"])
+
+    def _task_state(self) -> dict[str, Any]:
+        """Hook: the task's own state (extend with super); copied by the caller."""
+        return {
+            "p_cmd_pa": self._p_cmd_pa,
+            "p_pa": self._p_pa,
+            "obs": self._obs,
+            "mount_target_m": self._mount_target_m,
+            "unstable": self._unstable,
+            "unstable_warnings": self._unstable_warnings,
+            "last_obs": self._last_obs,
+            "last_info": self._last_info,
+        }
+
+    def _set_task_state(self, task: dict[str, Any]) -> None:
+        """Hook: restore what :meth:`_task_state` gave (extend with super); ``task`` is a private copy."""
+        self._p_cmd_pa[:] = task["p_cmd_pa"]
+        self._p_pa[:] = task["p_pa"]
+        self._obs[:] = task["obs"]
+        self._mount_target_m = task["mount_target_m"]
+        self._unstable = task["unstable"]
+        self._unstable_warnings = task["unstable_warnings"]
+        self._last_obs = task["last_obs"]
+        self._last_info = task["last_info"]
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
@@ -260,6 +399,23 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             sensor.refname = names.BALL_GEOM
             sensor.intprm = [_DATA_FORCE, _REDUCE_MAXFORCE, CONTACT_SLOTS] + [0] * (len(sensor.intprm) - 3)
 
+    def _add_observation_sensors(self, spec: mujoco.MjSpec) -> None:
+        """Sensors of the observation's kinematic parts, in its order and contiguous in ``sensordata``:
+        each finger's bend (its tendon's length), each tip site's and the object body's position
+        relative to the mount (world axes: the mount only slides), so a step reads them as one slice."""
+        n = self.gripper.n_fingers
+
+        def add(name: str, kind: mujoco.mjtSensor, objtype: mujoco.mjtObj, objname: str) -> None:
+            sensor = spec.add_sensor(name=name, type=kind, objtype=objtype, objname=objname)
+            if kind == mujoco.mjtSensor.mjSENS_FRAMEPOS:
+                sensor.reftype, sensor.refname = mujoco.mjtObj.mjOBJ_XBODY, names.MOUNT
+
+        for i in range(n):
+            add(f"obs_bend{i}", mujoco.mjtSensor.mjSENS_TENDONPOS, mujoco.mjtObj.mjOBJ_TENDON, names.bend_tendon(i))
+        for i in range(n):
+            add(f"obs_tip{i}", mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtObj.mjOBJ_SITE, names.tip_site(i))
+        add("obs_object", mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtObj.mjOBJ_XBODY, names.BALL)
+
     def _init_ids(self) -> None:
         m, q = self.model, self.queries
         self.n_fingers = q.n_fingers
@@ -291,11 +447,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if list(m.sensor_adr[sensors]) != [adr + 3 * CONTACT_SLOTS * i for i in range(self.n_fingers)]:
             raise RuntimeError("the object contact sensors are not contiguous in sensordata")
         self._force_slice = slice(adr, adr + 3 * CONTACT_SLOTS * self.n_fingers)
-        # numpy views of MjData's buffers (they stay valid: MjData never reallocates them)
-        d = self.data
-        self._v_act, self._v_ten, self._v_site = d.act, d.ten_length, d.site_xpos
-        self._v_xpos, self._v_qpos, self._v_qvel = d.xpos, d.qpos, d.qvel
-        self._v_sensor, self._v_warn, self._v_ctrl = d.sensordata, d.warning.number, d.ctrl
+        n = self.n_fingers
+        kin = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"obs_bend{i}") for i in range(n)]
+        kin += [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"obs_tip{i}") for i in range(n)]
+        kin.append(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "obs_object"))
+        first = int(m.sensor_adr[kin[0]])
+        if list(m.sensor_adr[kin]) != [first + i for i in range(n)] + [first + n + 3 * i for i in range(n + 1)]:
+            raise RuntimeError("the observation sensors are not contiguous in sensordata")
+        self._kinematics_slice = slice(first, first + 4 * n + 3)
 
     def _observation_terms(self) -> tuple[ObservationTerm, ...]:
         """This task's observation parts, in order (:data:`OBSERVATION_TERMS`)."""
@@ -375,8 +534,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._unstable = False
         self._reset_task(dict(options or {}))
         mujoco.mj_forward(m, d)
+        self._read_state()
         self._after_physics(reset=True)
-        obs = self._get_obs()
+        obs = self._finish_obs()
         info = self._get_info()
         self._last_obs, self._last_info = obs, info
         return obs.copy(), dict(info)
@@ -389,7 +549,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 Values outside [-1, 1] are clipped.
 
         Returns:
-            ``(observation, reward, terminated, truncated, info)``. A diverged simulation gives
+            ``(observation, reward, terminated, truncated, info)``, all of the instant at the start
+            of the last physics substep (module docstring). A diverged simulation gives
             ``truncated=True``, ``info["sim_unstable"] = True``, zero reward and the last finite
             observation; the env then stays in that state until ``reset``.
 
@@ -400,14 +561,18 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._unstable:
             return self._unstable_result()
         self._apply_action(a)
-        mujoco.mj_step(self.model, self.data, nstep=self._n_substeps)
+        m, d = self.model, self.data
+        if self._n_substeps > 1:
+            mujoco.mj_step(m, d, nstep=self._n_substeps - 1)
+        self._read_state()  # the state the last substep starts from: the instant its sensors describe
+        mujoco.mj_step(m, d)
         if self._v_warn[self._fatal_warnings].any():
             return self._diverged()
         self._after_physics(reset=False)
-        obs = self._raw_obs()
+        obs = self._obs
         if not math.isfinite(obs.sum()):  # one reduction, before clipping: NaN or inf anywhere makes it non-finite
             return self._diverged()
-        np.clip(obs, self._obs_low, self._obs_high, out=obs)
+        obs = self._finish_obs()
         info = self._get_info()
         reward = 0.0
         for key, weight, sign, fn in self._terms:
@@ -453,8 +618,10 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _apply_action(self, a: np.ndarray) -> None:
         n_p = self._n_pressure_actions
-        self._p_cmd_pa[:] = (a[:n_p] + 1.0) * (0.5 * self.max_pressure_pa)
-        self._v_ctrl[self._p_ids] = self._p_cmd_pa
+        np.multiply(a[:n_p] + 1.0, 0.5 * self.max_pressure_pa, out=self._p_cmd_pa[:n_p])
+        if n_p < self.n_fingers:  # one shared command
+            self._p_cmd_pa[n_p:] = self._p_cmd_pa[0]
+        self._v_p_ctrl[:] = self._p_cmd_pa
         if self.HAS_LIFT:
             self._apply_lift(float(a[n_p]))
 
@@ -462,29 +629,39 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         """Hook: turn the normalised mount command into the mount actuator's control."""
 
     # ------------------------------------------------------------------ state, observation, info
+    def _read_state(self) -> None:
+        """Copy the observed parts of ``qpos``, ``qvel`` and ``act`` (read before the last substep
+        integrates them) into the observation."""
+        np.copyto(self._p_pa, self._v_p_act)
+        np.multiply(self._p_pa, self._inv_max_pressure, out=self._o_pressure)
+        if self._obj_dof >= 0:
+            self._o_object_vel[:] = self._v_qvel[self._obj_dof : self._obj_dof + 3]
+            if self.HAS_LIFT:  # relative to the mount, which only slides vertically
+                self._o_object_vel[2] -= self._v_qvel[self._slide_dof]
+        if self.HAS_LIFT:
+            self._o_mount[0] = self._v_qpos[self._slide_qpos]
+
     def _after_physics(self, reset: bool) -> None:
-        """Hook: update per-step quantities after the physics (also called once on reset)."""
-        self._forces_n = (
-            self._v_sensor[self._force_slice].reshape(self.n_fingers, CONTACT_SLOTS, 3)[:, :, 0].sum(axis=1)
-        )
+        """Hook: read the sensors (the kinematic parts and the contact forces of the observation) after
+        the physics, and update the task's per-step quantities (also called once on reset)."""
+        self._o_kinematics[:] = self._v_kinematics
+        np.add.reduce(self._v_normal, axis=1, out=self._forces_n)
+        if self._o_target is not None:
+            self._o_target[0] = self._mount_target_m
 
     def _mount_height_m(self) -> float:
-        return float(self._v_qpos[self._slide_qpos]) if self.HAS_LIFT else 0.0
+        return float(self._o_mount[0])
 
-    def _get_obs(self) -> np.ndarray:
-        """The observation, clipped to the observation space's bounds."""
-        obs = self._raw_obs()
-        return np.clip(obs, self._obs_low, self._obs_high, out=obs)
-
-    def _raw_obs(self) -> np.ndarray:
-        """The observation before clipping (a new array), so that a non-finite value can still be seen."""
-        return np.concatenate([get(self) for get in self._obs_getters])  # each getter gives a flat sequence
+    def _finish_obs(self) -> np.ndarray:
+        """The observation clipped to the observation space's bounds (a new array)."""
+        obs = np.maximum(self._obs, self._obs_low)
+        return np.minimum(obs, self._obs_high, out=obs)
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()
         info: dict[str, Any] = {
             "chamber_pressure_cmd_pa": self._p_cmd_pa.copy(),
-            "chamber_pressure_pa": self._v_act[self._p_act_adr],
+            "chamber_pressure_pa": self._p_pa.copy(),
             "contact_force_n": forces,
             "finger_contact": forces > 0.0,
             "sim_unstable": False,
@@ -520,26 +697,15 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._last_obs.copy(), 0.0, False, True, info
 
 
-def _object_velocity_m_s(env: SoftGripEnv) -> Any:
-    if env._obj_dof < 0:
-        return (0.0, 0.0, 0.0)
-    vel = env._v_qvel[env._obj_dof : env._obj_dof + 3]  # a free joint's first three: world linear velocity
-    return vel - (0.0, 0.0, env._v_qvel[env._slide_dof]) if env.HAS_LIFT else vel
-
-
 OBSERVATION_TERMS: tuple[ObservationTerm, ...] = (
-    ObservationTerm(
-        "chamber_pressure_fraction", 0, 1, (0.0, 1.0), lambda e: e._v_act[e._p_act_adr] * e._inv_max_pressure
-    ),
-    ObservationTerm("bend_angle_rad", 0, 1, (-2.0 * math.pi, 2.0 * math.pi), lambda e: e._v_ten[e._bend_ids]),
-    ObservationTerm(
-        "tip_pos_m", 0, 3, (-0.25, 0.25), lambda e: (e._v_site[e._tip_ids] - e._v_xpos[e._mount_body]).ravel()
-    ),
-    ObservationTerm("object_pos_m", 3, 0, (-0.5, 0.5), lambda e: e._v_xpos[e._obj_body] - e._v_xpos[e._mount_body]),
-    ObservationTerm("object_vel_m_s", 3, 0, (-5.0, 5.0), _object_velocity_m_s),
-    ObservationTerm("contact_force_n", 0, 1, (0.0, 500.0), lambda e: e._forces_n),
-    ObservationTerm("mount_height_m", 1, 0, (-0.01, 0.07), lambda e: (e._mount_height_m(),)),
-    ObservationTerm("mount_target_m", 1, 0, (0.0, 0.06), lambda e: (e._mount_target_m,), lift_only=True),
+    ObservationTerm("chamber_pressure_fraction", 0, 1, (0.0, 1.0), "act of the pressure actuators / p_max"),
+    ObservationTerm("bend_angle_rad", 0, 1, (-2.0 * math.pi, 2.0 * math.pi), "tendonpos sensors of the bend tendons"),
+    ObservationTerm("tip_pos_m", 0, 3, (-0.25, 0.25), "framepos sensors of the tip sites, relative to the mount"),
+    ObservationTerm("object_pos_m", 3, 0, (-0.5, 0.5), "framepos sensor of the object body, relative to the mount"),
+    ObservationTerm("object_vel_m_s", 3, 0, (-5.0, 5.0), "qvel of the object's free joint minus the mount's"),
+    ObservationTerm("contact_force_n", 0, 1, (0.0, 500.0), "the contact sensors' normal forces, summed per finger"),
+    ObservationTerm("mount_height_m", 1, 0, (-0.01, 0.07), "qpos of the mount slide"),
+    ObservationTerm("mount_target_m", 1, 0, (0.0, 0.06), "the integrated mount speed command", lift_only=True),
 )
 """The observation parts of every task, in order. Positions and velocities are relative to the gripper
 frame (the mount's origin, world axes). The bounds lie beyond what the physics reaches, except where an
@@ -577,3 +743,12 @@ def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tupl
             f"{ctrl_dt_s / sim_dt_s:.6g}): choose sim_dt_s = ctrl_dt_s / n for an integer n"
         )
     return float(ctrl_dt_s), float(sim_dt_s), int(n)
+
+
+def _view_or_index(array: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """``array[ids]`` as a view when the ids are consecutive (assignments then write through), else
+    raises: the env writes its controls and reads its pressures through these."""
+    ids = np.asarray(ids)
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return array[int(ids[0]) : int(ids[0]) + ids.size]
+    raise RuntimeError(f"ids {ids.tolist()} are not consecutive: the builder lays them out in finger order")

@@ -251,6 +251,16 @@ class LiftingBallEnv(SoftGripEnv):
         info["hold_time_s"] = self._hold_steps * self.ctrl_dt_s
         info["is_success"] = self.is_success
 
+    def _task_state(self) -> dict[str, Any]:
+        state = super()._task_state()
+        state.update(height_m=self._height_m, hold_steps=self._hold_steps, target_force_n=self.target_force_n)
+        return state
+
+    def _set_task_state(self, task: dict[str, Any]) -> None:
+        super()._set_task_state(task)
+        self._height_m, self._hold_steps = task["height_m"], task["hold_steps"]
+        self.target_force_n = task["target_force_n"]
+
     def _terminated(self) -> bool:
         if self._height_m < -LOST_DROP_M:
             return True

@@ -192,6 +192,9 @@ class StaticBallEnv(SoftGripEnv):
         self._stress = (
             _StressEvaluator(self.surrogates, self.n_fingers) if stress_info and self.surrogates is not None else None
         )
+
+    def _make_views(self) -> None:
+        super()._make_views()
         # the builder's per-finger net contact force sensors: (found, fx, fy, fz) in the world frame,
         # read through one strided view of sensordata when they are evenly spaced (they are)
         adr = [int(a) for a in self.queries.contact_sensor_adrs]
@@ -204,7 +207,8 @@ class StaticBallEnv(SoftGripEnv):
             self._net_force_idx = np.array([[a + 1, a + 2, a + 3] for a in adr])
 
     def contact_force_net_n(self) -> np.ndarray:
-        """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,))."""
+        """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,)),
+        at the observed instant (the start of the last physics substep)."""
         v = self._v_sensor[self._net_force_idx] if self._net_force_view is None else self._net_force_view
         return np.sqrt(np.einsum("ij,ij->i", v, v))
 

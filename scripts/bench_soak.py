@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import os
 import platform
 import sys
@@ -135,6 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     import mujoco
 
     import softgrip_env  # noqa: F401  (registers the tasks)
+    from softgrip_env.io_utils import atomic_write_json
 
     doc: dict[str, Any] = {
         "benchmark": "softgrip_env soak: RSS growth",
@@ -153,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         c = doc["cycles"]
         print(
-            f"cycles: {c['cycles']} x make/close, RSS growth {c['growth_mb_all']:.1f} MB (last half {c['growth_mb_last_half']:.1f} MB)"
+            f"cycles: {c['cycles']} x make/close, RSS growth {c['growth_mb_all']:.1f} MB "
+            f"(last half {c['growth_mb_last_half']:.1f} MB)"
         )
     if args.steps:
         doc["steps"] = soak_steps(args.env_id, args.steps, args.warmup_steps, args.sample_every, args.seed)
@@ -161,9 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"steps: {s['steps']} at {s['steps_per_s']:.0f} steps/s, RSS growth {s['growth_mb']:.1f} MB")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(out)
+    atomic_write_json(out, doc)
     print(f"wrote {out}")
     return 0
 

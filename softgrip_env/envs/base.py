@@ -285,6 +285,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._v_sensor, self._v_warn, self._v_ctrl = d.sensordata, d.warning.number, d.ctrl
         self._v_p_act = _view_or_index(d.act, self._p_act_adr)
         self._v_p_ctrl = _view_or_index(d.ctrl, self._p_ids)
+        self._v_fatal = d.warning.number[self._fatal_warnings]
+        dof = self._obj_dof
+        self._v_object_vel = d.qvel[dof : dof + 3] if dof >= 0 else None
         self._v_normal = d.sensordata[self._force_slice].reshape(self.n_fingers, CONTACT_SLOTS, 3)[:, :, 0]
         self._v_kinematics = d.sensordata[self._kinematics_slice]
         parts = self.split_observation(obs)
@@ -294,7 +297,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._o_mount = parts["mount_height_m"]
         self._o_target = parts.get("mount_target_m")
         self._forces_n: np.ndarray = parts["contact_force_n"]  # the force part of the observation itself
-        self._terms: list[tuple[str, float, float, Callable[[], float]]] = []
+        self._terms: list[tuple[str, float, float, Callable[[Any], float]]] = []
         for term, weight in self.reward_weights.items():
             fn, sign = self._term_method(term)
             self._terms.append((f"reward_{term}", weight, sign, fn))
@@ -436,9 +439,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._obj_qpos = int(m.jnt_qposadr[free]) if free >= 0 else -1
         self._obj_dof = int(m.jnt_dofadr[free]) if free >= 0 else -1
         fatal = sorted(int(w) for w in UNSTABLE_WARNINGS)
-        # a slice when the codes are contiguous (they are in MuJoCo 4), else an index array
-        contiguous = fatal == list(range(fatal[0], fatal[-1] + 1))
-        self._fatal_warnings = slice(fatal[0], fatal[-1] + 1) if contiguous else np.array(fatal)
+        if fatal != list(range(fatal[0], fatal[-1] + 1)):  # they are in MuJoCo 4: one view checks them all
+            raise RuntimeError(f"MuJoCo's divergence warning codes {fatal} are not contiguous")
+        self._fatal_warnings = slice(fatal[0], fatal[-1] + 1)
         sensors = [
             mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, names.object_normal_sensor(i))
             for i in range(self.n_fingers)
@@ -478,9 +481,11 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             weights[term] = float(w)
         return weights
 
-    def _term_method(self, term: str) -> tuple[Callable[[], float], float]:
-        reward = getattr(self, f"_reward_{term}", None)
-        cost = getattr(self, f"_cost_{term}", None)
+    def _term_method(self, term: str) -> tuple[Callable[[Any], float], float]:
+        # the class's functions, not bound methods: a bound method in an attribute of the env would make a
+        # reference cycle, so a closed env would wait for the cyclic garbage collector (several MB each)
+        reward = getattr(type(self), f"_reward_{term}", None)
+        cost = getattr(type(self), f"_cost_{term}", None)
         if reward is not None and cost is None:
             return reward, 1.0
         if cost is not None and reward is None:
@@ -566,7 +571,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             mujoco.mj_step(m, d, nstep=self._n_substeps - 1)
         self._read_state()  # the state the last substep starts from: the instant its sensors describe
         mujoco.mj_step(m, d)
-        if self._v_warn[self._fatal_warnings].any():
+        if self._v_fatal.any():
             return self._diverged()
         self._after_physics(reset=False)
         obs = self._obs
@@ -576,7 +581,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         info = self._get_info()
         reward = 0.0
         for key, weight, sign, fn in self._terms:
-            value = sign * weight * float(fn())
+            value = sign * weight * float(fn(self))
             info[key] = value
             reward += value
         terminated = bool(self._terminated())
@@ -610,7 +615,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(
                 f"action has shape {a.shape}: expected {self.action_space.shape} ({self.action_structure})"
             )
-        if -1.0 <= a.min() and a.max() <= 1.0:  # the common case; NaN fails both comparisons
+        if all(-1.0 <= v <= 1.0 for v in a.tolist()):  # the common case, in Python (a few values); NaN fails
             return a
         if not np.isfinite(a).all():
             raise ValueError(f"action={a.tolist()} contains NaN or infinity: valid range is [-1, 1]")
@@ -634,11 +639,10 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         integrates them) into the observation."""
         np.copyto(self._p_pa, self._v_p_act)
         np.multiply(self._p_pa, self._inv_max_pressure, out=self._o_pressure)
-        if self._obj_dof >= 0:
-            self._o_object_vel[:] = self._v_qvel[self._obj_dof : self._obj_dof + 3]
-            if self.HAS_LIFT:  # relative to the mount, which only slides vertically
-                self._o_object_vel[2] -= self._v_qvel[self._slide_dof]
-        if self.HAS_LIFT:
+        if self._v_object_vel is not None:
+            np.copyto(self._o_object_vel, self._v_object_vel)
+        if self.HAS_LIFT:  # the object's velocity relative to the mount, which only slides vertically
+            self._o_object_vel[2] -= self._v_qvel[self._slide_dof]
             self._o_mount[0] = self._v_qpos[self._slide_qpos]
 
     def _after_physics(self, reset: bool) -> None:

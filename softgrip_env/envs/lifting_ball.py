@@ -8,7 +8,6 @@ from dataclasses import replace
 from typing import Any, ClassVar
 
 import mujoco
-import numpy as np
 
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
@@ -261,11 +260,17 @@ class LiftingBallEnv(SoftGripEnv):
         self._height_m, self._hold_steps = task["height_m"], task["hold_steps"]
         self.target_force_n = task["target_force_n"]
 
+    def _make_views(self) -> None:
+        super()._make_views()
+        d, g = self.data, self._obj_geom
+        self._v_obj_xpos = d.xpos[self._obj_body]
+        self._v_obj_geom_xpos, self._v_obj_geom_xmat = d.geom_xpos[g], d.geom_xmat[g]
+
     def _terminated(self) -> bool:
         if self._height_m < -LOST_DROP_M:
             return True
-        rel = self.data.xpos[self._obj_body, :2]
-        return bool(np.abs(rel).max() > self._plate_half_size_m)
+        x, y, _ = self._v_obj_xpos.tolist()
+        return max(abs(x), abs(y)) > self._plate_half_size_m
 
     # ------------------------------------------------------------------ task quantities
     @property
@@ -275,9 +280,10 @@ class LiftingBallEnv(SoftGripEnv):
 
     def object_height_m(self) -> float:
         """Height of the object's lowest point above the base plate's upper face (m)."""
-        d, g = self.data, self._obj_geom
-        below = lowest_point_below_centre_m(int(self.model.geom_type[g]), self.model.geom_size[g], d.geom_xmat[g])
-        return float(d.geom_xpos[g, 2] - below - self._plate_top_m)
+        g = self._obj_geom
+        size, xmat = self.model.geom_size[g].tolist(), self._v_obj_geom_xmat.tolist()  # Python floats: a few values
+        below = lowest_point_below_centre_m(int(self.model.geom_type[g]), size, xmat)
+        return float(self._v_obj_geom_xpos[2]) - below - self._plate_top_m
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _reward_grip(self) -> float:

@@ -11,6 +11,7 @@ and size, bounding radius and box, body mass and inertia, friction) and the call
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -251,7 +252,9 @@ def apply_object(model: mujoco.MjModel, geom_id: int, body_id: int, obj: ObjectS
     model.body_iquat[body_id] = (1.0, 0.0, 0.0, 0.0)
 
 
-def lowest_point_below_centre_m(geom_type: int, geom_size: np.ndarray, xmat: np.ndarray) -> float:
+def lowest_point_below_centre_m(
+    geom_type: int, geom_size: Sequence[float] | np.ndarray, xmat: Sequence[float] | np.ndarray
+) -> float:
     """How far the lowest point of a posed sphere, cylinder or box lies below its centre (m).
 
     Args:

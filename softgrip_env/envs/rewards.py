@@ -41,7 +41,7 @@ def balanced_grip(forces_n: np.ndarray, target_force_n: float) -> float:
     Returns:
         ``min_i clip(F_i / target, 0, 1)`` (dimensionless, in [0, 1]).
     """
-    return saturating_ramp(float(forces_n.min()), target_force_n)
+    return saturating_ramp(min(forces_n.tolist()), target_force_n)  # Python's min: a few values
 
 
 def mean_pressure_fraction(pressure_cmd_pa: np.ndarray, max_pressure_pa: float) -> float:
@@ -54,4 +54,5 @@ def mean_pressure_fraction(pressure_cmd_pa: np.ndarray, max_pressure_pa: float) 
     Returns:
         ``mean(p) / p_max`` (dimensionless, in [0, 1] for valid commands).
     """
-    return float(pressure_cmd_pa.sum()) / (pressure_cmd_pa.size * max_pressure_pa)
+    values = pressure_cmd_pa.tolist()  # a few values: Python's sum adds them in numpy's order, faster
+    return sum(values) / (len(values) * max_pressure_pa)

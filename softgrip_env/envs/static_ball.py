@@ -210,7 +210,8 @@ class StaticBallEnv(SoftGripEnv):
         """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,)),
         at the observed instant (the start of the last physics substep)."""
         v = self._v_sensor[self._net_force_idx] if self._net_force_view is None else self._net_force_view
-        return np.sqrt(np.einsum("ij,ij->i", v, v))
+        squared = np.multiply(v, v)
+        return np.sqrt(squared.sum(axis=1))
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)

@@ -64,6 +64,8 @@ class FingerRandomisation:
             "actuator_gainprm": model.actuator_gainprm.copy(),
             "actuator_dynprm": model.actuator_dynprm.copy(),
         }
+        self.factors: tuple[np.ndarray | None, np.ndarray | None, float] = (None, None, 1.0)
+        """The factors last written (stiffness, gain, time constant), as :meth:`set_factors` takes them."""
 
     @property
     def enabled(self) -> bool:
@@ -77,6 +79,11 @@ class FingerRandomisation:
         bending stiffness (the damping by its square root) and on the moment gain, shared on the
         pressure time constant; None leaves a field nominal."""
         m, nom, ids, finger = self.model, self._nominal, self._ids, self._finger
+        self.factors = (
+            None if stiffness is None else np.array(stiffness, dtype=float),
+            None if gain is None else np.array(gain, dtype=float),
+            float(time_constant_factor),
+        )
         m.jnt_stiffness[:] = nom["jnt_stiffness"]
         m.dof_damping[:] = nom["dof_damping"]
         m.actuator_gainprm[:] = nom["actuator_gainprm"]

@@ -301,14 +301,8 @@ class GraspEnv(LiftingBallEnv):
                 f"({-self._plate_margin_m:.4g}, inf) m"
             )
         fingers_changed = self._randomize_fingers()
-        m, d = self.model, self.data
-        apply_object(m, self._obj_geom, self._obj_body, obj)
-        m.geom_friction[self._finger_geoms, 0] = obj.friction
-        if m.nflex:
-            m.flex_friction[:, 0] = obj.friction
-        mujoco.mj_setConst(m, self._scratch)  # scratch data: it leaves the episode's state alone
-        self.object = obj
-        self._place(d, obj)
+        self._apply_object(obj)
+        self._place(self.data, obj)
         if fingers_changed:
             self._closed_qpos = self._free_closure_qpos()
             self._reach_depth_m = self._closed_reach_depth_m()
@@ -341,6 +335,42 @@ class GraspEnv(LiftingBallEnv):
             "grip_capacity_n": capacity_n,
             "graspable": self._graspable,
         }
+
+    def _apply_object(self, obj: ObjectSpec) -> None:
+        """Write the object (and its friction on the fingers) into the model and recompute its constants."""
+        m = self.model
+        apply_object(m, self._obj_geom, self._obj_body, obj)
+        m.geom_friction[self._finger_geoms, 0] = obj.friction
+        if m.nflex:
+            m.flex_friction[:, 0] = obj.friction
+        mujoco.mj_setConst(m, self._scratch)  # scratch data: it leaves the episode's state alone
+        self.object = obj
+
+    def _task_state(self) -> dict[str, Any]:
+        state = super()._task_state()
+        state.update(
+            object=self.object,
+            finger_factors=self._fingers.factors,
+            plate_top_m=self._plate_top_m,
+            closed_qpos=self._closed_qpos,
+            reach_depth_m=self._reach_depth_m,
+            overlap_m=self._overlap_m,
+            blocked_force_n=self._blocked_force_n,
+            graspable=self._graspable,
+            object_info=self._object_info,
+        )
+        return state
+
+    def _set_task_state(self, task: dict[str, Any]) -> None:
+        super()._set_task_state(task)
+        self._fingers.set_factors(*task["finger_factors"])  # the model edits of that episode, from nominal
+        if task["object"] is not None:
+            self._apply_object(task["object"])
+        self.object = task["object"]
+        self._plate_top_m = task["plate_top_m"]
+        self._closed_qpos, self._reach_depth_m = task["closed_qpos"], task["reach_depth_m"]
+        self._overlap_m, self._blocked_force_n = task["overlap_m"], task["blocked_force_n"]
+        self._graspable, self._object_info = task["graspable"], task["object_info"]
 
     def _place(self, d: mujoco.MjData, obj: ObjectSpec) -> None:
         """Stand the object on the plate, the plate at the paper's height lowered by ``depth_offset_m``."""

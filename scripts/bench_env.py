@@ -1,16 +1,18 @@
-"""Benchmark the SoftGrip tasks: environment steps per second, single process and vectorised.
+"""Benchmark the SoftGrip tasks: the env's own share of a step beside the raw physics, and steps per second.
 
-For each task the env is made with ``gym.make`` (so the time includes Gymnasium's wrappers) and
-stepped with a fixed sequence of uniformly random actions, resetting at every episode end (so
-resets count). Single-process runs also time the bare physics (``mj_step`` over the same
-substeps and the same commands, written straight into ``MjData``; no episode resets) to show what
-the Python layer adds. Vectorised runs use
-``SyncVectorEnv`` and ``AsyncVectorEnv`` (forked workers) with ``--workers`` copies and count
-every copy's steps. Every case is repeated ``--repeats`` times, interleaved with the other cases
-so that load changes spread over all of them, and the JSON reports the median and the range,
-with the machine's CPU count and load average before and after. Single-process runs also report
-steps per second of this process's CPU time (``time.process_time``), which other processes on a
-shared machine disturb much less than the wall clock.
+For each task the bare env (``gym.make(...).unwrapped``) is stepped with a fixed sequence of
+uniformly random actions in blocks of ``--block`` steps, and each block is replayed at once as raw
+physics: a copy of ``MjData`` taken at the block's start, the same controls written straight into it
+(the pressures, and the mount's integrated speed command), and ``mujoco.mj_step`` over the same
+substeps, the same model. The two timings of a block run back to back on the same states, so a
+change of the machine's load hits both; the env's own share of a block is ``1 - physics / env``,
+and the JSON reports its median over the blocks (with the quartiles), the median times per step
+(wall clock, ``time.perf_counter``) and steps per second. Episodes end outside the timed blocks
+(a reset between blocks; a block stops early when an episode ends in it). The same is done for the
+env made with ``gym.make`` (Gymnasium's wrappers included), reported beside it.
+
+With ``--vector``, ``SyncVectorEnv`` and ``AsyncVectorEnv`` (forked workers) of ``--workers``
+copies are timed too (all copies' steps counted).
 
     MUJOCO_GL=disable .venv/bin/python scripts/bench_env.py --out outputs/bench_env.json
 """
@@ -19,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import os
 import platform
 import statistics
@@ -31,14 +32,16 @@ from typing import Any
 CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("StaticBall-v0", "SoftGrip/StaticBall-v0", {}),
     ("StaticBall-v0 no stress_info", "SoftGrip/StaticBall-v0", {"stress_info": False}),
-    ("StaticBall-v0 deformation_info", "SoftGrip/StaticBall-v0", {"deformation_info": True}),
     ("LiftingBall-v0", "SoftGrip/LiftingBall-v0", {}),
     ("Grasp-v0", "SoftGrip/Grasp-v0", {}),
 )
-"""(label, env id, gym.make kwargs) of each benchmarked configuration (default 50 Hz control)."""
+"""(label, env id, gym.make kwargs) of each benchmarked configuration (default 50 Hz control, chain fingers)."""
 
 VECTOR_LABELS = ("StaticBall-v0", "LiftingBall-v0", "Grasp-v0")
-"""Configurations also run vectorised."""
+"""Configurations also run vectorised (``--vector``)."""
+
+TARGET_OWN_SHARE = 0.35
+"""The env's own work should stay below this share of a step (issue 14)."""
 
 
 def _actions(shape: tuple[int, ...], n: int, seed: int):
@@ -47,48 +50,69 @@ def _actions(shape: tuple[int, ...], n: int, seed: int):
     return np.random.default_rng(seed).uniform(-1.0, 1.0, size=(n, *shape)).astype(np.float32)
 
 
-def _single(env_id: str, kwargs: dict[str, Any], n_steps: int, seed: int) -> dict[str, float]:
-    """Steps per second of one env in this process, and the bare physics' time per control step."""
-    import gymnasium as gym
+def _blocks(env, actions, block: int, seed: int) -> dict[str, list[float]]:
+    """Time ``env.step`` and the raw physics replay of each block of ``block`` actions (s per step)."""
     import mujoco
 
     from softgrip_env.mjcf.builder import MOUNT_LIFT_RANGE_M
 
-    env = gym.make(env_id, **kwargs)
-    actions = _actions(env.action_space.shape, n_steps, seed)
-    env.reset(seed=seed)
-    for a in actions[:50]:  # warm-up (first-step checks of the wrappers, caches)
-        env.step(a)
-    env.reset(seed=seed)
-    start, cpu_start = time.perf_counter(), time.process_time()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        if terminated or truncated:
-            env.reset()
-    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-
     u = env.unwrapped
-    env.reset(seed=seed)
-    data = copy.copy(u.data)  # the physics alone, from the same reset state
     n_p = u.action_structure["chamber_pressure"]
     ids, lift_id = u.queries.pressure_actuator_ids, u.queries.mount_lift_id
     lo, hi = MOUNT_LIFT_RANGE_M
-    target = 0.0
-    start = time.perf_counter()
-    for a in actions:
-        data.ctrl[ids] = (a[:n_p] + 1.0) * (0.5 * u.max_pressure_pa)
-        if lift_id >= 0:  # the mount's speed command, integrated as the env does
-            target = min(max(target + float(a[n_p]) * u.lift_speed_m_s * u.ctrl_dt_s, lo), hi)
-            data.ctrl[lift_id] = target
-        mujoco.mj_step(u.model, data, nstep=u.n_substeps)
-    physics = time.perf_counter() - start
-    env.close()
-    return {
-        "steps_per_s": n_steps / elapsed,
-        "steps_per_cpu_s": n_steps / cpu,
-        "us_per_step": elapsed / n_steps * 1e6,
-        "physics_us_per_step": physics / n_steps * 1e6,
-    }
+    out: dict[str, list[float]] = {"env_s": [], "physics_s": [], "own_share": []}
+    env.reset(seed=seed)
+    for b in range(0, len(actions), block):
+        chunk = actions[b : b + block]
+        data, target = copy.copy(u.data), u._mount_target_m
+        n = 0
+        start = time.perf_counter()
+        for a in chunk:
+            _, _, terminated, truncated, _ = env.step(a)
+            n += 1
+            if terminated or truncated:
+                break
+        t_env = time.perf_counter() - start
+        start = time.perf_counter()
+        for a in chunk[:n]:
+            data.ctrl[ids] = (a[:n_p] + 1.0) * (0.5 * u.max_pressure_pa)
+            if lift_id >= 0:  # the mount's speed command, integrated as the env does
+                target = min(max(target + float(a[n_p]) * u.lift_speed_m_s * u.ctrl_dt_s, lo), hi)
+                data.ctrl[lift_id] = target
+            mujoco.mj_step(u.model, data, nstep=u.n_substeps)
+        t_physics = time.perf_counter() - start
+        if n >= block // 2:  # a block cut short by an episode end times too few steps to count
+            out["env_s"].append(t_env / n)
+            out["physics_s"].append(t_physics / n)
+            out["own_share"].append(1.0 - t_physics / t_env)
+        if terminated or truncated or n < len(chunk):
+            env.reset()
+    return out
+
+
+def _single(env_id: str, kwargs: dict[str, Any], n_steps: int, block: int, seed: int) -> dict[str, Any]:
+    """The env's own share and times per step, bare and with Gymnasium's wrappers."""
+    import gymnasium as gym
+
+    out: dict[str, Any] = {}
+    for label, wrapped in (("bare", False), ("gym_make", True)):
+        made = gym.make(env_id, **kwargs)
+        env = made if wrapped else made.unwrapped
+        actions = _actions(env.action_space.shape, n_steps, seed)
+        _blocks(env, actions[: 2 * block], block, seed)  # warm-up (first-step checks of the wrappers, caches)
+        runs = _blocks(env, actions, block, seed)
+        share = sorted(runs["own_share"])
+        out[label] = {
+            "blocks": len(share),
+            "own_share_median": statistics.median(share),
+            "own_share_quartiles": [share[len(share) // 4], share[(3 * len(share)) // 4]],
+            "env_us_per_step_median": statistics.median(runs["env_s"]) * 1e6,
+            "physics_us_per_step_median": statistics.median(runs["physics_s"]) * 1e6,
+            "env_steps_per_s": 1.0 / statistics.median(runs["env_s"]),
+            "physics_steps_per_s": 1.0 / statistics.median(runs["physics_s"]),
+        }
+        made.close()
+    return out
 
 
 def _vector(env_id: str, kwargs: dict[str, Any], n_steps: int, seed: int, workers: int, kind: str) -> dict[str, float]:
@@ -132,41 +156,38 @@ def _summary(values: list[float]) -> dict[str, Any]:
     return {"median": statistics.median(values), "min": min(values), "max": max(values), "all": values}
 
 
-def run(n_steps: int, repeats: int, workers: int, seed: int, vector: bool) -> dict[str, Any]:
-    """Run every case ``repeats`` times, interleaved; return the JSON document."""
+def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict[str, Any]:
+    """Run every case; return the JSON document."""
     os.environ.setdefault("MUJOCO_GL", "disable")  # nothing renders here
     import softgrip_env  # noqa: F401  (registers the tasks)
 
     loads = [os.getloadavg()]
-    raw: dict[tuple[str, str], list[dict[str, float]]] = {}
-    for r in range(repeats):
-        for label, env_id, kwargs in CASES:
-            raw.setdefault((label, "single"), []).append(_single(env_id, kwargs, n_steps, seed + r))
-            if vector and label in VECTOR_LABELS:
-                for kind in ("sync", "async"):
-                    raw.setdefault((label, kind), []).append(_vector(env_id, kwargs, n_steps, seed + r, workers, kind))
-        loads.append(os.getloadavg())
     results = []
-    for (label, mode), runs in raw.items():
-        env_id, kwargs = next((i, k) for lab, i, k in CASES if lab == label)
-        entry = {
-            "label": label,
-            "env_id": env_id,
-            "kwargs": kwargs,
-            "mode": mode,
-            "n_envs": 1 if mode == "single" else workers,
-            "steps_per_s": _summary([x["steps_per_s"] for x in runs]),
-        }
-        if mode == "single":
-            entry["steps_per_cpu_s"] = _summary([x["steps_per_cpu_s"] for x in runs])
-            entry["us_per_step_median"] = statistics.median(x["us_per_step"] for x in runs)
-            entry["physics_us_per_step_median"] = statistics.median(x["physics_us_per_step"] for x in runs)
+    for label, env_id, kwargs in CASES:
+        entry: dict[str, Any] = {"label": label, "env_id": env_id, "kwargs": kwargs, "mode": "single", "n_envs": 1}
+        entry.update(_single(env_id, kwargs, n_steps, block, seed))
+        entry["own_share_below_target"] = entry["bare"]["own_share_median"] < TARGET_OWN_SHARE
         results.append(entry)
+        if vector and label in VECTOR_LABELS:
+            for kind in ("sync", "async"):
+                v = _vector(env_id, kwargs, n_steps, seed, workers, kind)
+                results.append(
+                    {"label": label, "env_id": env_id, "kwargs": kwargs, "mode": kind, "n_envs": workers, **v}
+                )
+        loads.append(os.getloadavg())
     return {
-        "benchmark": "softgrip_env steps per second",
-        "config": {"steps": n_steps, "repeats": repeats, "workers": workers, "seed": seed, "control_hz": 50},
+        "benchmark": "softgrip_env: the env's own share of a step beside raw mj_step, and steps per second",
+        "config": {
+            "steps": n_steps,
+            "block": block,
+            "workers": workers,
+            "seed": seed,
+            "control_hz": 50,
+            "target_own_share": TARGET_OWN_SHARE,
+            "finger_model": "chain (default)",
+        },
         "machine": _machine(),
-        "load_average_1_5_15": {"before": loads[0], "after_each_repeat": loads[1:]},
+        "load_average_1_5_15": {"before": loads[0], "after_each_case": loads[1:]},
         "results": results,
     }
 
@@ -174,26 +195,34 @@ def run(n_steps: int, repeats: int, workers: int, seed: int, vector: bool) -> di
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="outputs/bench_env.json", help="JSON file to write")
-    parser.add_argument("--steps", type=int, default=4000, help="env steps per run (count)")
-    parser.add_argument("--repeats", type=int, default=5, help="runs of every case (count)")
+    parser.add_argument("--steps", type=int, default=6000, help="env steps per case (count)")
+    parser.add_argument("--block", type=int, default=100, help="steps per timed block (count)")
     parser.add_argument("--workers", type=int, default=2, help="copies in the vector envs (count)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-vector", action="store_true", help="single-process runs only")
+    parser.add_argument("--vector", action="store_true", help="also time Sync and Async vector envs")
     args = parser.parse_args(argv)
-    doc = run(args.steps, args.repeats, args.workers, args.seed, vector=not args.no_vector)
+    for label in ("steps", "block", "workers"):
+        if getattr(args, label) < 1:
+            parser.error(f"--{label}={getattr(args, label)} is invalid: valid range is integers >= 1")
+    if args.steps < 4 * args.block:
+        parser.error(f"--steps={args.steps} is invalid: valid range is integers >= 4 x --block ({4 * args.block})")
+    doc = run(args.steps, args.block, args.workers, args.seed, vector=args.vector)
+    from softgrip_env.io_utils import atomic_write_json
+
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    tmp.replace(out)
+    atomic_write_json(out, doc)
     for e in doc["results"]:
-        s = e["steps_per_s"]
-        line = (
-            f"{e['label']:32s} {e['mode']:6s} x{e['n_envs']} {s['median']:8.0f} steps/s [{s['min']:.0f}-{s['max']:.0f}]"
-        )
-        if "steps_per_cpu_s" in e:
-            line += f"  {e['steps_per_cpu_s']['median']:8.0f} steps/CPU-s"
-        print(line)
+        if e["mode"] == "single":
+            for kind in ("bare", "gym_make"):
+                r = e[kind]
+                print(
+                    f"{e['label']:30s} {kind:8s} own share {100 * r['own_share_median']:5.1f} % "
+                    f"[{100 * r['own_share_quartiles'][0]:.1f}-{100 * r['own_share_quartiles'][1]:.1f}]  "
+                    f"env {r['env_us_per_step_median']:6.1f} us/step  physics {r['physics_us_per_step_median']:6.1f}"
+                )
+        else:
+            print(f"{e['label']:30s} {e['mode']:8s} x{e['n_envs']} {e['steps_per_s']:8.0f} steps/s")
     print(f"load average before {doc['load_average_1_5_15']['before']}, wrote {out}")
     return 0
 

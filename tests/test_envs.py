@@ -381,9 +381,11 @@ def test_contact_forces_in_the_observation_match_the_queries_contact_loop():
 
 @pytest.mark.parametrize("env_id", LIFTING_IDS)
 def test_each_observation_part_is_the_quantity_it_names(env_id):
-    """While lifting, each named part of the observation equals its quantity read independently from
-    MjData through GripperQueries (to 1e-12 in its unit: the same arithmetic), so the declared order,
-    sizes and getters agree."""
+    """While lifting, each named part of the observation that MjData's derived fields describe (positions,
+    bends, contact forces: the start of the last substep) equals its quantity read independently from
+    MjData through GripperQueries (to 1e-12 in its unit: the same arithmetic), so the declared order and
+    sizes agree. The pressures and the mount height are of the same instant, not of the integrated
+    state MjData holds after the step: tests/test_envs_time_consistency.py checks every part there."""
     env = gym.make(env_id)
     u = env.unwrapped
     env.reset(seed=0)
@@ -394,12 +396,10 @@ def test_each_observation_part_is_the_quantity_it_names(env_id):
     d = u.data
     mount = d.xpos[q.mount_body_id]
     expected = {
-        "chamber_pressure_fraction": q.chamber_pressures_pa(d) / u.max_pressure_pa,
         "bend_angle_rad": q.bend_angles_rad(d),
         "tip_pos_m": (q.tip_positions_m(d) - mount).ravel(),
         "object_pos_m": d.xpos[q.ball_body_id] - mount,
         "contact_force_n": q.contact_forces_n(d)[0],
-        "mount_height_m": [q.mount_lift_m(d)],
     }
     assert q.mount_lift_m(d) > 0.0 and parts["contact_force_n"].max() > 0.0  # in contact, lifting
     for name, value in expected.items():
@@ -711,13 +711,14 @@ def test_scripted_lift_succeeds_where_grip_friction_clearly_carries_the_weight_a
 
 
 def test_mujoco_model_of_an_env_is_the_builders_scene_plus_the_env_sensors():
-    """The env compiles the builder's scene and adds only its three contact sensors."""
+    """The env compiles the builder's scene and adds only its sensors: three contact sensors (normal forces)
+    and seven of the observation's kinematics (three bends, three tips, the object)."""
     from softgrip_env.mjcf.builder import build_model
 
     u = gym.make("SoftGrip/LiftingBall-v0").unwrapped
     ref = build_model(finger_model="chain", scene="lifting_ball")
     assert (u.model.nbody, u.model.ngeom, u.model.nu) == (ref.nbody, ref.ngeom, ref.nu)
-    assert u.model.nsensor == ref.nsensor + 3
+    assert u.model.nsensor == ref.nsensor + 3 + 7
     assert u.model.opt.timestep == ref.opt.timestep
     assert mujoco.mj_name2id(u.model, mujoco.mjtObj.mjOBJ_SENSOR, "finger0_object_normal") >= 0
 

@@ -87,6 +87,7 @@ CONTACT_SLOTS = 4
 """Finger-object contacts counted per finger (the strongest ones): a chain finger touches a ball
 with one or two links, a rod finger with a few edges."""
 
+_CLIP = np._core.umath.clip  # the ufunc behind np.clip, without its Python wrapper (min(max(x, lo), hi))
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 """What :meth:`SoftGripEnv.get_state` takes of the physics: everything the integration reads."""
 _DATA_FORCE = 2  # mjtConDataType bit: the contact force in the contact frame (normal first)
@@ -241,6 +242,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._obs_kinematics_slice = slice(offset, offset + sum(self.observation_structure[k] for k in kin_parts))
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float64)
         self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
+        self._half_max_pressure_pa: float = 0.5 * self.max_pressure_pa
 
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
 
@@ -571,11 +573,11 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             mujoco.mj_step(m, d, nstep=self._n_substeps - 1)
         self._read_state()  # the state the last substep starts from: the instant its sensors describe
         mujoco.mj_step(m, d)
-        if self._v_fatal.any():
+        if any(self._v_fatal.tolist()):  # Python's any over a few counts: cheaper than a numpy reduction
             return self._diverged()
         self._after_physics(reset=False)
         obs = self._obs
-        if not math.isfinite(obs.sum()):  # one reduction, before clipping: NaN or inf anywhere makes it non-finite
+        if not math.isfinite(sum(obs.tolist())):  # before clipping: NaN or inf anywhere makes the sum non-finite
             return self._diverged()
         obs = self._finish_obs()
         info = self._get_info()
@@ -606,29 +608,36 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer = None
 
     # ------------------------------------------------------------------ actions
-    def _check_action(self, action: Any) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"action={action!r} is not numeric: expected shape {self.action_space.shape}") from exc
-        if a.shape != self.action_space.shape:
-            raise ValueError(
-                f"action has shape {a.shape}: expected {self.action_space.shape} ({self.action_structure})"
-            )
-        if all(-1.0 <= v <= 1.0 for v in a.tolist()):  # the common case, in Python (a few values); NaN fails
-            return a
-        if not np.isfinite(a).all():
-            raise ValueError(f"action={a.tolist()} contains NaN or infinity: valid range is [-1, 1]")
-        return np.clip(a, -1.0, 1.0)
+    def _check_action(self, action: Any) -> list[float]:
+        """The action as Python floats (float64: a float32 action converts exactly), clipped to [-1, 1].
 
-    def _apply_action(self, a: np.ndarray) -> None:
+        A few values: Python arithmetic on them costs less than numpy's per-call overhead, and gives
+        the same float64 results."""
+        shape = self.action_space.shape
+        if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
+            values = action.tolist()
+        else:
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"action={action!r} is not numeric: expected shape {shape}") from exc
+            if a.shape != shape:
+                raise ValueError(f"action has shape {a.shape}: expected {shape} ({self.action_structure})")
+            values = a.tolist()
+        if all(-1.0 <= v <= 1.0 for v in values):  # the common case; NaN fails the comparison
+            return values
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"action={values} contains NaN or infinity: valid range is [-1, 1]")
+        return [min(max(v, -1.0), 1.0) for v in values]
+
+    def _apply_action(self, a: list[float]) -> None:
         n_p = self._n_pressure_actions
-        np.multiply(a[:n_p] + 1.0, 0.5 * self.max_pressure_pa, out=self._p_cmd_pa[:n_p])
-        if n_p < self.n_fingers:  # one shared command
-            self._p_cmd_pa[n_p:] = self._p_cmd_pa[0]
+        half = self._half_max_pressure_pa
+        commands = [(v + 1.0) * half for v in a[:n_p]]
+        self._p_cmd_pa[:] = commands if n_p == self.n_fingers else commands * self.n_fingers  # or one shared
         self._v_p_ctrl[:] = self._p_cmd_pa
         if self.HAS_LIFT:
-            self._apply_lift(float(a[n_p]))
+            self._apply_lift(a[n_p])
 
     def _apply_lift(self, a_lift: float) -> None:
         """Hook: turn the normalised mount command into the mount actuator's control."""
@@ -637,19 +646,20 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _read_state(self) -> None:
         """Copy the observed parts of ``qpos``, ``qvel`` and ``act`` (read before the last substep
         integrates them) into the observation."""
-        np.copyto(self._p_pa, self._v_p_act)
+        self._p_pa[:] = self._v_p_act
         np.multiply(self._p_pa, self._inv_max_pressure, out=self._o_pressure)
         if self._v_object_vel is not None:
-            np.copyto(self._o_object_vel, self._v_object_vel)
+            self._o_object_vel[:] = self._v_object_vel
         if self.HAS_LIFT:  # the object's velocity relative to the mount, which only slides vertically
-            self._o_object_vel[2] -= self._v_qvel[self._slide_dof]
-            self._o_mount[0] = self._v_qpos[self._slide_qpos]
+            self._o_object_vel[2] = self._o_object_vel.item(2) - self._v_qvel.item(self._slide_dof)
+            self._o_mount[0] = self._v_qpos.item(self._slide_qpos)
 
     def _after_physics(self, reset: bool) -> None:
         """Hook: read the sensors (the kinematic parts and the contact forces of the observation) after
         the physics, and update the task's per-step quantities (also called once on reset)."""
         self._o_kinematics[:] = self._v_kinematics
-        np.add.reduce(self._v_normal, axis=1, out=self._forces_n)
+        # Python's sum over each finger's few slots adds them in numpy's order, with less overhead
+        self._forces_n[:] = [sum(slots) for slots in self._v_normal.tolist()]
         if self._o_target is not None:
             self._o_target[0] = self._mount_target_m
 
@@ -658,8 +668,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _finish_obs(self) -> np.ndarray:
         """The observation clipped to the observation space's bounds (a new array)."""
-        obs = np.maximum(self._obs, self._obs_low)
-        return np.minimum(obs, self._obs_high, out=obs)
+        return _CLIP(self._obs, self._obs_low, self._obs_high)
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()
@@ -667,7 +676,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             "chamber_pressure_cmd_pa": self._p_cmd_pa.copy(),
             "chamber_pressure_pa": self._p_pa.copy(),
             "contact_force_n": forces,
-            "finger_contact": forces > 0.0,
+            "finger_contact": np.array([f > 0.0 for f in forces.tolist()]),
             "sim_unstable": False,
         }
         self._task_info(info)

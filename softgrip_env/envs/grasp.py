@@ -345,6 +345,7 @@ class GraspEnv(LiftingBallEnv):
             m.flex_friction[:, 0] = obj.friction
         mujoco.mj_setConst(m, self._scratch)  # scratch data: it leaves the episode's state alone
         self.object = obj
+        self._cache_object_shape()
 
     def _task_state(self) -> dict[str, Any]:
         state = super()._task_state()

@@ -204,6 +204,7 @@ class LiftingBallEnv(SoftGripEnv):
         self._plate_half_size_m = self.gripper.base_plate_half_size_m
         self._height_m = 0.0
         self._hold_steps = 0
+        self._cache_object_shape()
 
     def _make_gripper(self, radial_spacing_m: float) -> GripperGeometry:
         return replace(super()._make_gripper(radial_spacing_m), ball_density_kg_m3=self.ball_density_kg_m3)
@@ -231,7 +232,7 @@ class LiftingBallEnv(SoftGripEnv):
     def _apply_lift(self, a_lift: float) -> None:
         lo, hi = self._lift_range_m
         self._mount_target_m = min(max(self._mount_target_m + a_lift * self._lift_step_m, lo), hi)
-        self.data.ctrl[self._lift_id] = self._mount_target_m
+        self._v_ctrl[self._lift_id] = self._mount_target_m
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)
@@ -260,6 +261,12 @@ class LiftingBallEnv(SoftGripEnv):
         self._height_m, self._hold_steps = task["height_m"], task["hold_steps"]
         self.target_force_n = task["target_force_n"]
 
+    def _cache_object_shape(self) -> None:
+        """Remember the object geom's type and size (Python values), read every step; rerun after the
+        model's object changes."""
+        g = self._obj_geom
+        self._obj_shape: tuple[int, list[float]] = (int(self.model.geom_type[g]), self.model.geom_size[g].tolist())
+
     def _make_views(self) -> None:
         super()._make_views()
         d, g = self.data, self._obj_geom
@@ -280,10 +287,12 @@ class LiftingBallEnv(SoftGripEnv):
 
     def object_height_m(self) -> float:
         """Height of the object's lowest point above the base plate's upper face (m)."""
-        g = self._obj_geom
-        size, xmat = self.model.geom_size[g].tolist(), self._v_obj_geom_xmat.tolist()  # Python floats: a few values
-        below = lowest_point_below_centre_m(int(self.model.geom_type[g]), size, xmat)
-        return float(self._v_obj_geom_xpos[2]) - below - self._plate_top_m
+        kind, size = self._obj_shape
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            below = size[0]
+        else:
+            below = lowest_point_below_centre_m(kind, size, self._v_obj_geom_xmat.tolist())
+        return self._v_obj_geom_xpos.item(2) - below - self._plate_top_m
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _reward_grip(self) -> float:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -30,29 +31,24 @@ class _StressEvaluator:
 
     The surrogates are linear in the four features p, p^2, F and F p (Pa, Pa^2, N, N Pa); their
     coefficients go into one (quantities x 4) matrix, zero where a quantity lacks a feature, so
-    the per-step cost is a few microseconds instead of one numpy pipeline per quantity.
+    the per-step cost is one small matrix product instead of one numpy pipeline per quantity.
 
     Args:
         surrogates: the fitted surrogates.
-        n_fingers: number of fingers (dimensionless count).
     """
 
-    def __init__(self, surrogates: StressSurrogates, n_fingers: int) -> None:
+    def __init__(self, surrogates: StressSurrogates) -> None:
         self.keys: tuple[str, ...] = tuple(surrogates.coefficients)
         self._coef = np.zeros((len(self.keys), len(_SURROGATE_FEATURES)))
         for j, q in enumerate(self.keys):
             for feature, c in zip(FEATURES[q], surrogates.coefficients[q], strict=True):
                 self._coef[j, _SURROGATE_FEATURES.index(feature)] = c
-        self._x = np.empty((len(_SURROGATE_FEATURES), n_fingers))
 
     def items(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> zip:
         """``(quantity, stresses (Pa) per finger)`` pairs for each finger's chamber pressure (Pa) and
         contact force (N), the stresses clipped at zero."""
-        x = self._x
-        x[0] = pressure_pa
-        x[2] = force_n
-        np.multiply(x[0], x[0], out=x[1])
-        np.multiply(x[2], x[0], out=x[3])
+        p, f = pressure_pa.tolist(), force_n.tolist()  # a few values: the features in Python, one numpy array
+        x = np.array([p, [v * v for v in p], f, [a * b for a, b in zip(f, p, strict=True)]])
         y = self._coef @ x
         np.maximum(y, 0.0, out=y)
         return zip(self.keys, y, strict=True)
@@ -189,9 +185,7 @@ class StaticBallEnv(SoftGripEnv):
         self.deformation_info = deformation_info
         self.stress_info = stress_info
         self.surrogates: StressSurrogates | None = surrogates_for(kwargs.get("actuation_file"), self.finger_model)
-        self._stress = (
-            _StressEvaluator(self.surrogates, self.n_fingers) if stress_info and self.surrogates is not None else None
-        )
+        self._stress = _StressEvaluator(self.surrogates) if stress_info and self.surrogates is not None else None
 
     def _make_views(self) -> None:
         super()._make_views()
@@ -210,8 +204,7 @@ class StaticBallEnv(SoftGripEnv):
         """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,)),
         at the observed instant (the start of the last physics substep)."""
         v = self._v_sensor[self._net_force_idx] if self._net_force_view is None else self._net_force_view
-        squared = np.multiply(v, v)
-        return np.sqrt(squared.sum(axis=1))
+        return np.array([math.sqrt(x * x + y * y + z * z) for x, y, z in v.tolist()])  # a few values: Python
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)

@@ -87,7 +87,6 @@ CONTACT_SLOTS = 4
 """Finger-object contacts counted per finger (the strongest ones): a chain finger touches a ball
 with one or two links, a rod finger with a few edges."""
 
-_CLIP = np._core.umath.clip  # the ufunc behind np.clip, without its Python wrapper (min(max(x, lo), hi))
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 """What :meth:`SoftGripEnv.get_state` takes of the physics: everything the integration reads."""
 _DATA_FORCE = 2  # mjtConDataType bit: the contact force in the contact frame (normal first)
@@ -668,7 +667,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _finish_obs(self) -> np.ndarray:
         """The observation clipped to the observation space's bounds (a new array)."""
-        return _CLIP(self._obs, self._obs_low, self._obs_high)
+        obs = np.maximum(self._obs, self._obs_low)  # np.clip's result, without its Python wrapper
+        return np.minimum(obs, self._obs_high, out=obs)
 
     def _get_info(self) -> dict[str, Any]:
         forces = self._forces_n.copy()

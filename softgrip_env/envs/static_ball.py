@@ -49,7 +49,7 @@ class _StressEvaluator:
         contact force (N), the stresses clipped at zero."""
         p, f = pressure_pa.tolist(), force_n.tolist()  # a few values: the features in Python, one numpy array
         x = np.array([p, [v * v for v in p], f, [a * b for a, b in zip(f, p, strict=True)]])
-        y = self._coef @ x
+        y = np.dot(self._coef, x)
         np.maximum(y, 0.0, out=y)
         return zip(self.keys, y, strict=True)
 

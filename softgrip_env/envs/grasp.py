@@ -180,6 +180,11 @@ class GraspEnv(LiftingBallEnv):
       fingers), objects standing at the paper's plate height (they stood with their centre at
       the ball-centre depth, which with the FEM's 46 mm put the plate under the fingertips),
       and a graspable range that checks the weight against the grip's friction capacity.
+      Observations made time-consistent since: every part (and the `info` values and reward terms
+      from the physics) is of the start of the step's last physics substep, where MuJoCo computes
+      positions, contacts and sensors; the chamber pressures, the object velocity and the mount
+      height were read one substep later, after the integration (positions, bends, contact forces
+      and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
     def __init__(

@@ -95,7 +95,8 @@ class LiftingBallEnv(SoftGripEnv):
     (`chamber_pressure_cmd_pa`, `mount_target_m`).
 
     ## Observation Space
-    `Box(low, high, (26,), float64)`, in this order (`env.observation_structure`); the bounds of
+    `Box(low, high, (26,), float64)`, in this order (`env.observation_structure`), all of one instant (the start of
+    the step's last physics substep); the bounds of
     each part are in `base.OBSERVATION_BOUNDS` and the observation is clipped to them. Positions and
     velocities are relative to the gripper frame: origin at the centre of the mounting plate's
     lower face (it moves with the mount), axes parallel to the world's (z up, finger 0 on +x).
@@ -163,6 +164,11 @@ class LiftingBallEnv(SoftGripEnv):
       under gravity, with `ball_density_kg_m3=7850`), the ball 46 mm below the mounting face,
       the grip target derived from the ball's weight (it was a fixed 2 N, set for the steel ball
       and the uncalibrated physical-estimate fingers).
+      Observations made time-consistent since: every part (and the `info` values and reward terms
+      from the physics) is of the start of the step's last physics substep, where MuJoCo computes
+      positions, contacts and sensors; the chamber pressures, the object velocity and the mount
+      height were read one substep later, after the integration (positions, bends, contact forces
+      and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
     SCENE: ClassVar[str] = "lifting_ball"

@@ -87,7 +87,8 @@ class StaticBallEnv(SoftGripEnv):
     `info["chamber_pressure_cmd_pa"]`.
 
     ## Observation Space
-    `Box(low, high, (25,), float64)`, in this order (`env.observation_structure`); the bounds of
+    `Box(low, high, (25,), float64)`, in this order (`env.observation_structure`), all of one instant (the start of
+    the step's last physics substep); the bounds of
     each part are in `base.OBSERVATION_BOUNDS` and the observation is clipped to them.
     Positions and velocities are relative to the gripper frame: origin at the centre of the
     mounting plate's lower face, axes parallel to the world's (z up, finger 0 towards +x).
@@ -161,6 +162,11 @@ class StaticBallEnv(SoftGripEnv):
       ball centre 46 mm below the mounting face, grip target 0.30 N per finger (it was 1 N for the
       uncalibrated physical-estimate fingers, which pressed several times harder), stresses from
       the fitted surrogates (`stress_info`), `contact_force_net_n` in `info`.
+      Observations made time-consistent since: every part (and the `info` values and reward terms
+      from the physics) is of the start of the step's last physics substep, where MuJoCo computes
+      positions, contacts and sensors; the chamber pressures, the object velocity and the mount
+      height were read one substep later, after the integration (positions, bends, contact forces
+      and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
     SCENE: ClassVar[str] = "static_ball"

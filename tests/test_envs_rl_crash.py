@@ -68,3 +68,30 @@ def test_ppo_trains_while_the_env_renders_whichever_of_torch_and_softgrip_env_is
     # one frame before training, then one per RENDER_EVERY steps of the TIMESTEPS trained
     assert summary["frames_rendered"] == 1 + TIMESTEPS // RENDER_EVERY
     assert summary["mujoco_gl"] == env["MUJOCO_GL"]
+
+
+def test_importing_mujoco_under_osmesa_before_softgrip_env_warns_that_torch_would_crash():
+    """When Mesa's LLVM is already loaded (mujoco imported under OSMesa first) and triton is not, nothing
+    can be fixed any more: importing softgrip_env warns once with the remedy instead of staying silent.
+    Imported the other way round, triton's library is loaded first and there is no warning."""
+    _need_sb3()
+    env = dict(os.environ, MUJOCO_GL="osmesa")
+    env.pop("PYOPENGL_PLATFORM", None)
+    probe = (
+        "import warnings, sys\n"
+        "warnings.simplefilter('error')\n"  # the warning, if any, becomes the exit status
+        "order = sys.argv[1].split(',')\n"
+        "for name in order:\n"
+        "    __import__(name)\n"
+        "from softgrip_env import _llvm_preload\n"
+        "print(_llvm_preload._state.get('result'))\n"
+    )
+    late = subprocess.run(
+        [sys.executable, "-c", probe, "mujoco,softgrip_env"], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert late.returncode != 0 and "will crash with SIGSEGV" in late.stderr, late.stderr[-2000:]
+    early = subprocess.run(
+        [sys.executable, "-c", probe, "softgrip_env,mujoco"], capture_output=True, text=True, timeout=120, env=env
+    )
+    assert early.returncode == 0, early.stderr[-2000:]
+    assert early.stdout.strip() == "loaded"

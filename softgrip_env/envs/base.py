@@ -246,6 +246,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
 
         self._p_cmd_pa = np.zeros(self.n_fingers)
+        self._p_cmd_values: list[float] = [0.0] * self.n_fingers  # the same commands as Python floats (Pa)
+        self._force_values: list[float] = [0.0] * self.n_fingers  # the normal forces as Python floats (N)
         self._p_pa = np.zeros(self.n_fingers)  # filtered chamber pressures at the observed instant (Pa)
         self._obs = np.zeros(n_obs)  # the observation, written in place every step
         self._mount_target_m: float = 0.0
@@ -362,8 +364,10 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _set_task_state(self, task: dict[str, Any]) -> None:
         """Hook: restore what :meth:`_task_state` gave (extend with super); ``task`` is a private copy."""
         self._p_cmd_pa[:] = task["p_cmd_pa"]
+        self._p_cmd_values = self._p_cmd_pa.tolist()
         self._p_pa[:] = task["p_pa"]
         self._obs[:] = task["obs"]
+        self._force_values = self._forces_n.tolist()
         self._mount_target_m = task["mount_target_m"]
         self._unstable = task["unstable"]
         self._unstable_warnings = task["unstable_warnings"]
@@ -536,6 +540,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._p_cmd_pa[:] = 0.0
+        self._p_cmd_values = [0.0] * self.n_fingers
         self._mount_target_m = 0.0
         self._unstable = False
         self._reset_task(dict(options or {}))
@@ -633,7 +638,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         n_p = self._n_pressure_actions
         half = self._half_max_pressure_pa
         commands = [(v + 1.0) * half for v in a[:n_p]]
-        self._p_cmd_pa[:] = commands if n_p == self.n_fingers else commands * self.n_fingers  # or one shared
+        self._p_cmd_values = commands if n_p == self.n_fingers else commands * self.n_fingers  # or one shared
+        self._p_cmd_pa[:] = self._p_cmd_values
         self._v_p_ctrl[:] = self._p_cmd_pa
         if self.HAS_LIFT:
             self._apply_lift(a[n_p])
@@ -658,7 +664,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         the physics, and update the task's per-step quantities (also called once on reset)."""
         self._o_kinematics[:] = self._v_kinematics
         # Python's sum over each finger's few slots adds them in numpy's order, with less overhead
-        self._forces_n[:] = [sum(slots) for slots in self._v_normal.tolist()]
+        self._force_values = [sum(slots) for slots in self._v_normal.tolist()]
+        self._forces_n[:] = self._force_values
         if self._o_target is not None:
             self._o_target[0] = self._mount_target_m
 
@@ -676,7 +683,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             "chamber_pressure_cmd_pa": self._p_cmd_pa.copy(),
             "chamber_pressure_pa": self._p_pa.copy(),
             "contact_force_n": forces,
-            "finger_contact": np.array([f > 0.0 for f in forces.tolist()]),
+            "finger_contact": np.array([f > 0.0 for f in self._force_values]),
             "sim_unstable": False,
         }
         self._task_info(info)

@@ -302,7 +302,7 @@ class LiftingBallEnv(SoftGripEnv):
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _reward_grip(self) -> float:
-        return rewards.balanced_grip(self._forces_n, self.target_force_n)
+        return rewards.balanced_grip(self._force_values, self.target_force_n)
 
     def _reward_lift(self) -> float:
         return rewards.saturating_ramp(self._height_m, SUCCESS_HEIGHT_M)
@@ -311,7 +311,7 @@ class LiftingBallEnv(SoftGripEnv):
         return 1.0 if self.is_success else 0.0
 
     def _cost_pressure(self) -> float:
-        return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
+        return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
 
 
 def _check_number(label: str, value: Any, unit: str) -> None:

@@ -6,6 +6,8 @@ mapping (see :class:`softgrip_env.envs.base.SoftGripEnv`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 
@@ -27,7 +29,7 @@ def saturating_ramp(value: float, full_at: float) -> float:
     return min(max(value / full_at, 0.0), 1.0)
 
 
-def balanced_grip(forces_n: np.ndarray, target_force_n: float) -> float:
+def balanced_grip(forces_n: Sequence[float] | np.ndarray, target_force_n: float) -> float:
     """Grip score: the weakest finger's normal force as a fraction of the target, capped at 1.
 
     It is 1 only when every finger presses on the object with at least ``target_force_n``, and 0
@@ -41,10 +43,11 @@ def balanced_grip(forces_n: np.ndarray, target_force_n: float) -> float:
     Returns:
         ``min_i clip(F_i / target, 0, 1)`` (dimensionless, in [0, 1]).
     """
-    return saturating_ramp(min(forces_n.tolist()), target_force_n)  # Python's min: a few values
+    values = forces_n.tolist() if isinstance(forces_n, np.ndarray) else forces_n  # a few values: Python's min
+    return saturating_ramp(min(values), target_force_n)
 
 
-def mean_pressure_fraction(pressure_cmd_pa: np.ndarray, max_pressure_pa: float) -> float:
+def mean_pressure_fraction(pressure_cmd_pa: Sequence[float] | np.ndarray, max_pressure_pa: float) -> float:
     """Mean commanded chamber pressure as a fraction of the command range.
 
     Args:
@@ -54,5 +57,6 @@ def mean_pressure_fraction(pressure_cmd_pa: np.ndarray, max_pressure_pa: float) 
     Returns:
         ``mean(p) / p_max`` (dimensionless, in [0, 1] for valid commands).
     """
-    values = pressure_cmd_pa.tolist()  # a few values: Python's sum adds them in numpy's order, faster
+    # a few values: Python's sum adds them in numpy's order, with less overhead
+    values = pressure_cmd_pa.tolist() if isinstance(pressure_cmd_pa, np.ndarray) else list(pressure_cmd_pa)
     return sum(values) / (len(values) * max_pressure_pa)

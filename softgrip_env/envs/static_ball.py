@@ -230,10 +230,10 @@ class StaticBallEnv(SoftGripEnv):
             info.update(self._stress.items(info["chamber_pressure_pa"], net))
 
     def _reward_grip(self) -> float:
-        return rewards.balanced_grip(self._forces_n, self.target_force_n)
+        return rewards.balanced_grip(self._force_values, self.target_force_n)
 
     def _cost_pressure(self) -> float:
-        return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
+        return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "StaticBallEnv", "surrogates_for"]

@@ -2,10 +2,11 @@
 
 For each task the bare env (``gym.make(...).unwrapped``) is stepped with a fixed sequence of
 uniformly random actions in blocks of ``--block`` steps, and each block is replayed at once as raw
-physics: a copy of ``MjData`` taken at the block's start, the same controls written straight into it
-(the pressures, and the mount's integrated speed command), and ``mujoco.mj_step`` over the same
-substeps, the same model. The two timings of a block run back to back on the same states, so a
-change of the machine's load hits both; the env's own share of a block is ``1 - physics / env``,
+physics: a copy of ``MjData`` taken at the block's start, the same controls (the pressures, and the
+mount's integrated speed command; computed before the timing starts) copied into it row by row, and
+``mujoco.mj_step`` over the same substeps, the same model (it ends in the env's state to the last
+bit, which the JSON counts per block). The two timings of a block run back to back on the same
+states, so a change of the machine's load hits both; the env's own share of a block is ``1 - physics / env``,
 and the JSON reports its median over the blocks (with the quartiles), the median times per step
 (wall clock, ``time.perf_counter``) and steps per second. Episodes end outside the timed blocks
 (a reset between blocks; a block stops early when an episode ends in it). The same is done for the
@@ -53,14 +54,16 @@ def _actions(shape: tuple[int, ...], n: int, seed: int):
 def _blocks(env, actions, block: int, seed: int) -> dict[str, list[float]]:
     """Time ``env.step`` and the raw physics replay of each block of ``block`` actions (s per step)."""
     import mujoco
+    import numpy as np
 
     from softgrip_env.mjcf.builder import MOUNT_LIFT_RANGE_M
 
     u = env.unwrapped
     n_p = u.action_structure["chamber_pressure"]
     ids, lift_id = u.queries.pressure_actuator_ids, u.queries.mount_lift_id
-    lo, hi = MOUNT_LIFT_RANGE_M
-    out: dict[str, list[float]] = {"env_s": [], "physics_s": [], "own_share": []}
+    lo, hi = (float(v) for v in u.model.actuator_ctrlrange[lift_id]) if lift_id >= 0 else MOUNT_LIFT_RANGE_M
+    lift_step_m = u.lift_speed_m_s * u.ctrl_dt_s if lift_id >= 0 else 0.0  # as the env rounds it
+    out: dict[str, list[float]] = {"env_s": [], "physics_s": [], "own_share": [], "replay_identical": []}
     env.reset(seed=seed)
     for b in range(0, len(actions), block):
         chunk = actions[b : b + block]
@@ -73,14 +76,19 @@ def _blocks(env, actions, block: int, seed: int) -> dict[str, list[float]]:
             if terminated or truncated:
                 break
         t_env = time.perf_counter() - start
-        start = time.perf_counter()
-        for a in chunk[:n]:
-            data.ctrl[ids] = (a[:n_p] + 1.0) * (0.5 * u.max_pressure_pa)
+        controls = np.repeat(data.ctrl[None, :], n, axis=0)  # the same controls, computed outside the timing
+        for k, a in enumerate(chunk[:n].astype(np.float64)):  # the env computes its commands in float64
+            controls[k, ids] = (a[:n_p] + 1.0) * (0.5 * u.max_pressure_pa)
             if lift_id >= 0:  # the mount's speed command, integrated as the env does
-                target = min(max(target + float(a[n_p]) * u.lift_speed_m_s * u.ctrl_dt_s, lo), hi)
-                data.ctrl[lift_id] = target
-            mujoco.mj_step(u.model, data, nstep=u.n_substeps)
+                target = min(max(target + float(a[n_p]) * lift_step_m, lo), hi)
+                controls[k, lift_id] = target
+        ctrl, model, substeps = data.ctrl, u.model, u.n_substeps
+        start = time.perf_counter()
+        for row in controls:
+            ctrl[:] = row
+            mujoco.mj_step(model, data, nstep=substeps)
         t_physics = time.perf_counter() - start
+        out["replay_identical"].append(float(np.array_equal(data.qpos, u.data.qpos)))  # the same physics, checked
         if n >= block // 2:  # a block cut short by an episode end times too few steps to count
             out["env_s"].append(t_env / n)
             out["physics_s"].append(t_physics / n)
@@ -104,6 +112,7 @@ def _single(env_id: str, kwargs: dict[str, Any], n_steps: int, block: int, seed:
         share = sorted(runs["own_share"])
         out[label] = {
             "blocks": len(share),
+            "physics_replay_identical_blocks": [int(sum(runs["replay_identical"])), len(runs["replay_identical"])],
             "own_share_median": statistics.median(share),
             "own_share_quartiles": [share[len(share) // 4], share[(3 * len(share)) // 4]],
             "env_us_per_step_median": statistics.median(runs["env_s"]) * 1e6,

@@ -8,7 +8,6 @@ from dataclasses import replace
 from typing import Any, ClassVar
 
 import mujoco
-import numpy as np
 
 from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
@@ -97,7 +96,8 @@ class LiftingBallEnv(SoftGripEnv):
     (`chamber_pressure_cmd_pa`, `mount_target_m`).
 
     ## Observation Space
-    `Box(low, high, (26,), float64)`, in this order (`env.observation_structure`); the bounds of
+    `Box(low, high, (26,), float64)`, in this order (`env.observation_structure`), all of one instant (the start of
+    the step's last physics substep); the bounds of
     each part are in `base.OBSERVATION_BOUNDS` and the observation is clipped to them. Positions and
     velocities are relative to the gripper frame: origin at the centre of the mounting plate's
     lower face (it moves with the mount), axes parallel to the world's (z up, finger 0 on +x).
@@ -165,6 +165,11 @@ class LiftingBallEnv(SoftGripEnv):
       under gravity, with `ball_density_kg_m3=7850`), the ball 46 mm below the mounting face,
       the grip target derived from the ball's weight (it was a fixed 2 N, set for the steel ball
       and the uncalibrated physical-estimate fingers).
+      Observations made time-consistent since: every part (and the `info` values and reward terms
+      from the physics) is of the start of the step's last physics substep, where MuJoCo computes
+      positions, contacts and sensors; the chamber pressures, the object velocity and the mount
+      height were read one substep later, after the integration (positions, bends, contact forces
+      and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
     SCENE: ClassVar[str] = "lifting_ball"
@@ -206,6 +211,7 @@ class LiftingBallEnv(SoftGripEnv):
         self._plate_half_size_m = self.gripper.base_plate_half_size_m
         self._height_m = 0.0
         self._hold_steps = 0
+        self._cache_object_shape()
 
     def _make_gripper(self, radial_spacing_m: float) -> GripperGeometry:
         return replace(super()._make_gripper(radial_spacing_m), ball_density_kg_m3=self.ball_density_kg_m3)
@@ -233,7 +239,7 @@ class LiftingBallEnv(SoftGripEnv):
     def _apply_lift(self, a_lift: float) -> None:
         lo, hi = self._lift_range_m
         self._mount_target_m = min(max(self._mount_target_m + a_lift * self._lift_step_m, lo), hi)
-        self.data.ctrl[self._lift_id] = self._mount_target_m
+        self._v_ctrl[self._lift_id] = self._mount_target_m
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)
@@ -252,11 +258,33 @@ class LiftingBallEnv(SoftGripEnv):
         info["hold_time_s"] = self._hold_steps * self.ctrl_dt_s
         info["is_success"] = self.is_success
 
+    def _task_state(self) -> dict[str, Any]:
+        state = super()._task_state()
+        state.update(height_m=self._height_m, hold_steps=self._hold_steps, target_force_n=self.target_force_n)
+        return state
+
+    def _set_task_state(self, task: dict[str, Any]) -> None:
+        super()._set_task_state(task)
+        self._height_m, self._hold_steps = task["height_m"], task["hold_steps"]
+        self.target_force_n = task["target_force_n"]
+
+    def _cache_object_shape(self) -> None:
+        """Remember the object geom's type and size (Python values), read every step; rerun after the
+        model's object changes."""
+        g = self._obj_geom
+        self._obj_shape: tuple[int, list[float]] = (int(self.model.geom_type[g]), self.model.geom_size[g].tolist())
+
+    def _make_views(self) -> None:
+        super()._make_views()
+        d, g = self.data, self._obj_geom
+        self._v_obj_xpos = d.xpos[self._obj_body]
+        self._v_obj_geom_xpos, self._v_obj_geom_xmat = d.geom_xpos[g], d.geom_xmat[g]
+
     def _terminated(self) -> bool:
         if self._height_m < -LOST_DROP_M:
             return True
-        rel = self.data.xpos[self._obj_body, :2]
-        return bool(np.abs(rel).max() > self._plate_half_size_m)
+        x, y, _ = self._v_obj_xpos.tolist()
+        return max(abs(x), abs(y)) > self._plate_half_size_m
 
     # ------------------------------------------------------------------ task quantities
     @property
@@ -266,13 +294,16 @@ class LiftingBallEnv(SoftGripEnv):
 
     def object_height_m(self) -> float:
         """Height of the object's lowest point above the base plate's upper face (m)."""
-        d, g = self.data, self._obj_geom
-        below = lowest_point_below_centre_m(int(self.model.geom_type[g]), self.model.geom_size[g], d.geom_xmat[g])
-        return float(d.geom_xpos[g, 2] - below - self._plate_top_m)
+        kind, size = self._obj_shape
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            below = size[0]
+        else:
+            below = lowest_point_below_centre_m(kind, size, self._v_obj_geom_xmat.tolist())
+        return self._v_obj_geom_xpos.item(2) - below - self._plate_top_m
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _reward_grip(self) -> float:
-        return rewards.balanced_grip(self._forces_n, self.target_force_n)
+        return rewards.balanced_grip(self._force_values, self.target_force_n)
 
     def _reward_lift(self) -> float:
         return rewards.saturating_ramp(self._height_m, SUCCESS_HEIGHT_M)
@@ -281,7 +312,7 @@ class LiftingBallEnv(SoftGripEnv):
         return 1.0 if self.is_success else 0.0
 
     def _cost_pressure(self) -> float:
-        return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
+        return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
 
 
 def _check_number(label: str, value: Any, unit: str) -> None:

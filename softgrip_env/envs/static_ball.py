@@ -32,30 +32,25 @@ class _StressEvaluator:
 
     The surrogates are linear in the four features p, p^2, F and F p (Pa, Pa^2, N, N Pa); their
     coefficients go into one (quantities x 4) matrix, zero where a quantity lacks a feature, so
-    the per-step cost is a few microseconds instead of one numpy pipeline per quantity.
+    the per-step cost is one small matrix product instead of one numpy pipeline per quantity.
 
     Args:
         surrogates: the fitted surrogates.
-        n_fingers: number of fingers (dimensionless count).
     """
 
-    def __init__(self, surrogates: StressSurrogates, n_fingers: int) -> None:
+    def __init__(self, surrogates: StressSurrogates) -> None:
         self.keys: tuple[str, ...] = tuple(surrogates.coefficients)
         self._coef = np.zeros((len(self.keys), len(_SURROGATE_FEATURES)))
         for j, q in enumerate(self.keys):
             for feature, c in zip(FEATURES[q], surrogates.coefficients[q], strict=True):
                 self._coef[j, _SURROGATE_FEATURES.index(feature)] = c
-        self._x = np.empty((len(_SURROGATE_FEATURES), n_fingers))
 
     def items(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> zip:
         """``(quantity, stresses (Pa) per finger)`` pairs for each finger's chamber pressure (Pa) and
         contact force (N), the stresses clipped at zero."""
-        x = self._x
-        x[0] = pressure_pa
-        x[2] = force_n
-        np.multiply(x[0], x[0], out=x[1])
-        np.multiply(x[2], x[0], out=x[3])
-        y = self._coef @ x
+        p, f = pressure_pa.tolist(), force_n.tolist()  # a few values: the features in Python, one numpy array
+        x = np.array([p, [v * v for v in p], f, [a * b for a, b in zip(f, p, strict=True)]])
+        y = np.dot(self._coef, x)
         np.maximum(y, 0.0, out=y)
         return zip(self.keys, y, strict=True)
 
@@ -93,7 +88,8 @@ class StaticBallEnv(SoftGripEnv):
     `info["chamber_pressure_cmd_pa"]`.
 
     ## Observation Space
-    `Box(low, high, (25,), float64)`, in this order (`env.observation_structure`); the bounds of
+    `Box(low, high, (25,), float64)`, in this order (`env.observation_structure`), all of one instant (the start of
+    the step's last physics substep); the bounds of
     each part are in `base.OBSERVATION_BOUNDS` and the observation is clipped to them.
     Positions and velocities are relative to the gripper frame: origin at the centre of the
     mounting plate's lower face, axes parallel to the world's (z up, finger 0 towards +x).
@@ -167,6 +163,11 @@ class StaticBallEnv(SoftGripEnv):
       ball centre 46 mm below the mounting face, grip target 0.30 N per finger (it was 1 N for the
       uncalibrated physical-estimate fingers, which pressed several times harder), stresses from
       the fitted surrogates (`stress_info`), `contact_force_net_n` in `info`.
+      Observations made time-consistent since: every part (and the `info` values and reward terms
+      from the physics) is of the start of the step's last physics substep, where MuJoCo computes
+      positions, contacts and sensors; the chamber pressures, the object velocity and the mount
+      height were read one substep later, after the integration (positions, bends, contact forces
+      and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
     SCENE: ClassVar[str] = "static_ball"
@@ -191,9 +192,10 @@ class StaticBallEnv(SoftGripEnv):
         self.deformation_info = deformation_info
         self.stress_info = stress_info
         self.surrogates: StressSurrogates | None = surrogates_for(kwargs.get("actuation_file"), self.finger_model)
-        self._stress = (
-            _StressEvaluator(self.surrogates, self.n_fingers) if stress_info and self.surrogates is not None else None
-        )
+        self._stress = _StressEvaluator(self.surrogates) if stress_info and self.surrogates is not None else None
+
+    def _make_views(self) -> None:
+        super()._make_views()
         # the builder's per-finger net contact force sensors: (found, fx, fy, fz) in the world frame,
         # read through one strided view of sensordata when they are evenly spaced (they are)
         adr = [int(a) for a in self.queries.contact_sensor_adrs]
@@ -206,9 +208,10 @@ class StaticBallEnv(SoftGripEnv):
             self._net_force_idx = np.array([[a + 1, a + 2, a + 3] for a in adr])
 
     def contact_force_net_n(self) -> np.ndarray:
-        """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,))."""
+        """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,)),
+        at the observed instant (the start of the last physics substep)."""
         v = self._v_sensor[self._net_force_idx] if self._net_force_view is None else self._net_force_view
-        return np.sqrt(np.einsum("ij,ij->i", v, v))
+        return np.array([math.sqrt(x * x + y * y + z * z) for x, y, z in v.tolist()])  # a few values: Python
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)
@@ -228,10 +231,10 @@ class StaticBallEnv(SoftGripEnv):
             info.update(self._stress.items(info["chamber_pressure_pa"], net))
 
     def _reward_grip(self) -> float:
-        return rewards.balanced_grip(self._forces_n, self.target_force_n)
+        return rewards.balanced_grip(self._force_values, self.target_force_n)
 
     def _cost_pressure(self) -> float:
-        return rewards.mean_pressure_fraction(self._p_cmd_pa, self.max_pressure_pa)
+        return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "StaticBallEnv", "surrogates_for"]

@@ -24,8 +24,6 @@ ROOT = source_root()
 NOT_SHIPPED = {
     "calibration/fem_sweeps/physical/ball_rs40.csv",
     "calibration/fem_sweeps/physical/free_ball_rs40.csv",
-    "calibration/fem_sweeps/validation/paper_ball_rs33.csv",
-    "calibration/fem_sweeps/validation/paper_ball_rs45.csv",
 }
 
 

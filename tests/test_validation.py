@@ -1,6 +1,6 @@
 """``softgrip validate``: the fitted fingers against FEM cases, with the issue's thresholds.
 
-Cost: about 10 s (the in-sample comparison of both models at three spacings).
+Cost: about 15 s (both models on the two validation sweeps and, in sample, on the three fitted ones).
 """
 
 from __future__ import annotations
@@ -56,3 +56,32 @@ def test_softgrip_validate_writes_its_report_and_names_the_sweeps_it_lacks(tmp_p
     assert sorted(json.loads((tmp_path / "manifest.json").read_text())["files"]) == sorted(
         p.name for p in tmp_path.iterdir()
     )
+
+
+@pytest.fixture(scope="module")
+def out_of_sample():
+    result = run_validation()
+    return {(r["sweep"], r["finger_model"]): r for r in result["cases"]}
+
+
+@pytest.mark.parametrize("finger_model", ["chain", "rod"])
+def test_at_rs_33_mm_both_fits_meet_every_threshold_on_a_spacing_they_never_saw(out_of_sample, finger_model):
+    """RS 33 mm lies between the fitted 30 and 35 mm: the tip within 3 % of its 60 kPa value from
+    15 kPa up, the contact force within 10 % or 0.01 N from 5 kPa past first contact, the onset
+    within 2.5 kPa."""
+    r = out_of_sample[("paper_ball_rs33.csv", finger_model)]
+    assert r["tip"]["pass"] and r["contact_force"]["pass"] and r["onset"]["pass"], r
+    assert r["contact_force"]["rows_compared"] >= 6  # first contact at 25 kPa: rows from 30 to 60 kPa
+
+
+@pytest.mark.parametrize("finger_model", ["chain", "rod"])
+def test_at_rs_45_mm_beyond_the_fitted_spacings_both_fits_touch_within_2_5_kpa_of_the_fem(out_of_sample, finger_model):
+    """RS 45 mm, 5 mm beyond the widest fitted spacing: the FEM's finger first touches the ball
+    between 55 and 60 kPa; both fits' onsets lie within the 2.5 kPa threshold of its estimate."""
+    r = out_of_sample[("paper_ball_rs45.csv", finger_model)]
+    assert r["onset"]["pass"], r["onset"]
+
+
+def test_at_rs_45_mm_the_chain_keeps_its_tip_within_3_percent(out_of_sample):
+    r = out_of_sample[("paper_ball_rs45.csv", "chain")]
+    assert r["tip"]["pass"], r["tip"]

@@ -30,9 +30,9 @@ DEFAULT_LIFT_SPEED_M_S = 0.04
 """Mount speed at a full lift command (m/s): the 60 mm range in 1.5 s."""
 DEFAULT_BALL_DENSITY_KG_M3 = 100.0
 """Density of the default ball (kg/m^3): rigid polyurethane foam. The FEM-calibrated fingers press
-the 50 mm ball at 20 kPa and RS 30 mm with 0.055 N each (``calibration/fem_sweeps/ball_rs30.csv``);
-with friction 0.8 the three fingers' friction carries 3 x 0.8 x 0.055 = 0.13 N, twice the weight
-of a 50 mm ball of 103 kg/m^3. At 100 kg/m^3 the ball weighs 6.5 g (0.064 N), so the paper's
+the 50 mm ball at 20 kPa and RS 30 mm with 0.058 N each (``calibration/fem_sweeps/ball_rs30.csv``);
+with friction 0.8 the three fingers' friction carries 3 x 0.8 x 0.058 = 0.14 N, twice the weight
+of a 50 mm ball of 108 kg/m^3 (the rule of ``calibration/derived/task_constants.json``). At 100 kg/m^3 the ball weighs 6.5 g (0.064 N), so the paper's
 20 kPa lift holds with a safety factor of 2 on friction alone."""
 GRIP_SAFETY_FACTOR = 2.0
 """The default grip target is the normal force per finger whose friction carries this many times the
@@ -69,13 +69,13 @@ class LiftingBallEnv(SoftGripEnv):
     The ball is rigid foam of 100 kg/m^3 by default (6.5 g, weight 0.064 N), not the paper's
     solid steel (7850 kg/m^3, 0.514 kg, 5.0 N). The paper's lifting result is a static FEM case
     with no stated gravity load; here gravity acts, and the FEM-calibrated fingers are soft
-    (bending stiffness about 0.002 N m^2): at RS 30 mm the FEM presses the ball with 0.055 N per
+    (bending stiffness about 0.002 N m^2): at RS 30 mm the FEM presses the ball with 0.058 N per
     finger at 20 kPa and 0.60 N at 60 kPa (`calibration/fem_sweeps/ball_rs30.csv`), so friction
     carries at most 3 x 0.8 x 0.60 N = 1.4 N at p_max, far below the steel ball's 5.0 N, and
     the steel ball cannot be lifted at any pressure up to 60 kPa (the fingers' curl below the
     ball's equator adds some support, well short of the factor 3.5 the steel ball would need).
-    The foam ball's density is chosen from the 20 kPa grip: friction carries 3 x 0.8 x 0.055 N
-    = 0.13 N, twice its weight (`DEFAULT_BALL_DENSITY_KG_M3`). `ball_density_kg_m3=7850` gives
+    The foam ball's density is chosen from the 20 kPa grip: friction carries 3 x 0.8 x 0.058 N
+    = 0.14 N, twice its weight (`DEFAULT_BALL_DENSITY_KG_M3`). `ball_density_kg_m3=7850` gives
     the paper's steel ball back.
 
     ## Action Space

@@ -68,7 +68,7 @@ class StaticBallEnv(SoftGripEnv):
 
     The fingers are the FEM-calibrated ones (the finger model's default fitted file,
     `default_fitted_file` in `softgrip_env/mjcf/finger_models/`). They are soft: the FEM's contact force on the ball at
-    RS 30 mm is 0.055 N per finger at 20 kPa, 0.33 N at 40 kPa and 0.60 N at 60 kPa, and the
+    RS 30 mm is 0.058 N per finger at 20 kPa, 0.33 N at 40 kPa and 0.60 N at 60 kPa, and the
     first contact comes at 20 / 35 / 45 kPa for RS 30 / 35 / 40 mm
     (`calibration/fem_sweeps/ball_rs*.csv`). The simulated fingers carry gravity, which the FEM
     neglects: their own weight, eccentric to the soft base layer, sags them about 1 mm inwards

@@ -33,7 +33,8 @@ DEFAULT_BALL_DENSITY_KG_M3 = 100.0
 the 50 mm ball at 20 kPa and RS 30 mm with 0.058 N each (``calibration/fem_sweeps/ball_rs30.csv``);
 with friction 0.8 the three fingers' friction carries 3 x 0.8 x 0.058 = 0.14 N, twice the weight
 of a 50 mm ball of 108 kg/m^3 (the rule in ``calibration/derived/task_constants.json``). At
-100 kg/m^3 the ball weighs 6.5 g (0.064 N), so the paper's 20 kPa lift holds with a safety factor of 2 on friction alone."""
+100 kg/m^3 the ball weighs 6.5 g (0.064 N), so the paper's 20 kPa lift holds with a safety factor
+of 2 on friction alone."""
 GRIP_SAFETY_FACTOR = 2.0
 """The default grip target is the normal force per finger whose friction carries this many times the
 object's weight (dimensionless)."""

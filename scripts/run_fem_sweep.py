@@ -42,6 +42,7 @@ def _run(args, spec, out) -> int:
     args.spacing_mm = "free" if spec.spacing_mm is None else f"{spec.spacing_mm:g}"
     args.pressures_kpa = ",".join(f"{p:g}" for p in spec.pressures_kpa)
     args.self_contact = args.gravity = args.base_plate = None
+    args.stall_iterations = spec.stall_iterations
     return sweep_command.run_from_args(args)
 
 

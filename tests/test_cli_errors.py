@@ -99,6 +99,7 @@ CASES = [
     (["fem-sweep", "--friction", "0.3"], ["--friction", "free"], 2),
     (["fem-sweep", "--ball", "free"], ["--ball", "free"], 2),
     (["fem-sweep", "--mesh", "huge"], ["--mesh", "huge"], 2),
+    (["fem-sweep", "--stall-iterations", "-1"], ["--stall-iterations", "-1", "0..25"], 2),
     (["fem-sweep", "--out", "{under}/free.csv"], ["{file}", "is a file"], 1),
     (["fem-sweep", "--out", "{dir}"], ["{dir}", "folder"], 1),
     (["fem-sweep", "--out", "{tmp}/free.csv", "--vtu", "{under}/free.vtu"], ["{file}", "is a file"], 1),

@@ -295,3 +295,35 @@ def test_solver_and_thread_environment_variables_are_validated_under_their_own_n
         assembly_threads()
     monkeypatch.setenv("SOFTGRIP_FEM_THREADS", "3")
     assert assembly_threads() == 3
+
+
+def test_a_stalled_line_search_cuts_the_increment_after_the_guards_iterations(small_model, monkeypatch):
+    """With the stall guard on, an increment whose line search keeps rejecting the Newton step
+    (alpha below stall_step_length) is given up after stall_iterations iterations, not after
+    max_iterations; with the guard off (the default) it runs the full budget."""
+    from softgrip_env.fem import solver as solver_module
+
+    def stalled(self, u, du, pressure_pa, contact, evk):
+        return 0.0, evk
+
+    monkeypatch.setattr(solver_module.NewtonSolver, "_line_search", stalled)
+    messages = {}
+    for guard in (0, 3):
+        settings = NewtonSettings(max_iterations=12, stall_iterations=guard)
+        solver = NewtonSolver(small_model, make_linear_solver("auto"), settings)
+        state = solver.initial_state()
+        with pytest.raises(solver_module._IncrementFailed) as info:
+            solver.solve_increment(state, 2e3, state.u_free)
+        messages[guard] = str(info.value)
+    assert "stalled for 3 iterations" in messages[3]
+    assert "no convergence in 12 iterations" in messages[0]
+
+
+def test_the_stall_guard_off_leaves_a_sweeps_fingerprint_as_it_was():
+    """Sweeps solved before the guard existed keep their fingerprints: the guard enters the
+    fingerprint only when it is on."""
+    off, on = _config(), _config(newton=NewtonSettings(stall_iterations=3))
+    assert "stall_iterations" not in off.to_dict()["newton"]
+    assert on.to_dict()["newton"]["stall_iterations"] == 3 and on.fingerprint() != off.fingerprint()
+    with pytest.raises(ValueError, match="stall_iterations"):
+        NewtonSettings(stall_iterations=True)

@@ -27,6 +27,8 @@ class SweepSpec:
         ball: ``"bonded"`` or ``"free"``.
         pressures_kpa: the pressures (kPa).
         mesh: mesh level.
+        stall_iterations: the Newton solver's stall guard
+            (:attr:`~softgrip_env.fem.solver.NewtonSettings.stall_iterations`); 0: off.
     """
 
     load_case: str
@@ -34,6 +36,7 @@ class SweepSpec:
     ball: str = "bonded"
     pressures_kpa: tuple[float, ...] = tuple(float(p) for p in range(5, 61, 5))
     mesh: str = "default"
+    stall_iterations: int = 0
 
     @property
     def file_name(self) -> str:
@@ -50,8 +53,11 @@ class SweepSpec:
 
     def config(self, **kwargs):
         """The :class:`~softgrip_env.fem.sweep.SweepConfig` of this sweep."""
+        from softgrip_env.fem.solver import NewtonSettings
         from softgrip_env.fem.sweep import SweepConfig
 
+        if self.stall_iterations:
+            kwargs.setdefault("newton", NewtonSettings(stall_iterations=self.stall_iterations))
         return SweepConfig.for_load_case(
             self.load_case,
             radial_spacing_m=None if self.spacing_mm is None else self.spacing_mm * units.MM,
@@ -65,8 +71,12 @@ class SweepSpec:
 def shipped_set(load_case: str) -> tuple[SweepSpec, ...]:
     """The seven shipped sweeps of a load case."""
     specs = [SweepSpec(load_case, None)]
-    specs += [SweepSpec(load_case, rs) for rs in (30.0, 35.0, 40.0)]
-    specs += [SweepSpec(load_case, rs, "free") for rs in (30.0, 35.0, 40.0)]
+    for ball in ("bonded", "free"):
+        for rs in (30.0, 35.0, 40.0):
+            # the physical RS 40 mm sweeps stall in their line search at 45-50 kPa (see
+            # NewtonSettings.stall_iterations); the guard cuts those increments at once
+            guard = 3 if (load_case == "physical" and rs == 40.0) else 0
+            specs.append(SweepSpec(load_case, rs, ball, stall_iterations=guard))
     return tuple(specs)
 
 

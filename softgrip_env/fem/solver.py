@@ -40,6 +40,7 @@ the path dependence of the regularised friction law).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -83,6 +84,13 @@ class NewtonSettings:
         easy_iterations: iterations that count as easy (dimensionless count).
         predictor: start of each increment: ``"tangent"`` (a back-substitution with the last
             factorisation) or ``"secant"`` (extrapolation of the last two converged states).
+        stall_iterations: give up an increment (and cut it) after this many consecutive Newton
+            iterations whose line search moved less than ``stall_step_length`` of the step; 0 (the
+            default) waits for ``max_iterations``. A stalled energy line search (a contact event
+            that the merit function sees as a kink) does not recover; measured on the physical
+            RS 40 mm sweeps, where it spent 25 iterations (about 2 minutes) per failed increment
+            at a residual of 2e-3 while the halved increments converged in 3-4.
+        stall_step_length: the step length below which an iteration counts as stalled (dimensionless).
     """
 
     residual_rtol: float = 1e-8
@@ -96,6 +104,8 @@ class NewtonSettings:
     growth: float = 1.5
     easy_iterations: int = 6
     predictor: str = "tangent"
+    stall_iterations: int = 0
+    stall_step_length: float = 1e-3
 
     def __post_init__(self) -> None:
         for name in (
@@ -119,6 +129,21 @@ class NewtonSettings:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"{name}={v!r} is invalid: valid range is integers >= 1")
+        if isinstance(self.stall_iterations, bool) or not (
+            isinstance(self.stall_iterations, int) and self.stall_iterations >= 0
+        ):
+            raise ValueError(f"stall_iterations={self.stall_iterations!r} is invalid: valid range is integers >= 0")
+        if not (isinstance(self.stall_step_length, float) and 0.0 < self.stall_step_length < 1.0):
+            raise ValueError(f"stall_step_length={self.stall_step_length!r} is invalid: valid range is (0, 1)")
+
+    def fingerprint_dict(self) -> dict:
+        """The settings that enter a sweep's fingerprint: all of them, the stall guard only when it is
+        on (so that sweeps solved before it existed keep their fingerprints)."""
+        d = dataclasses.asdict(self)
+        if self.stall_iterations == 0:
+            d.pop("stall_iterations")
+            d.pop("stall_step_length")
+        return d
 
 
 @dataclass
@@ -275,6 +300,7 @@ class NewtonSolver:
                 raise _IncrementFailed("the start state is invalid")
         r0 = None
         update = float("inf")
+        stalled = 0
         for _ in range(s.max_iterations + 1):
             scale = max(ev.load_norm, 1e-300)
             ratio = float(np.linalg.norm(ev.residual) / scale)
@@ -300,6 +326,9 @@ class NewtonSolver:
             u = u + alpha * du
             update = alpha * float(np.linalg.norm(du))
             log.step_lengths.append(alpha)
+            stalled = stalled + 1 if alpha < s.stall_step_length else 0
+            if s.stall_iterations and stalled >= s.stall_iterations:
+                raise _IncrementFailed(f"the line search stalled for {stalled} iterations (|R|/|f| = {ratio:.3g})")
         raise _IncrementFailed(f"no convergence in {s.max_iterations} iterations (last |R|/|f| = {ratio:.3g})")
 
     def _predict(self, state: SolverState, p_try: float) -> np.ndarray:

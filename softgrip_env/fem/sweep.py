@@ -364,7 +364,7 @@ class SweepConfig:
             "volumetric_integration": self.volumetric_integration,
             "friction_coefficient": self.friction_coefficient if self.radial_spacing_m is not None else None,
             "normal_penalty_pa_m": self.penalty_pa_m() if self.radial_spacing_m is not None else None,
-            "newton": dataclasses.asdict(self.newton),
+            "newton": self.newton.fingerprint_dict(),
         }
         return d
 

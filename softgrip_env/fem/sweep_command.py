@@ -32,7 +32,7 @@ import sys
 from pathlib import Path
 
 from softgrip_env import units
-from softgrip_env.cli_args import ball_depth_range_m, number, range_text, spacing_range_m
+from softgrip_env.cli_args import ball_depth_range_m, integer, number, range_text, spacing_range_m
 from softgrip_env.io_utils import OutputFiles, check_writable_file
 
 MAX_PRESSURE_KPA = 100.0
@@ -168,6 +168,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="auto",
         help="sparse linear solver (default: auto = pardiso, else umfpack, cvxopt, superlu)",
     )
+    parser.add_argument(
+        "--stall-iterations",
+        type=integer(0, 25),
+        default=0,
+        help="cut an increment after this many Newton iterations whose line search stalls (0: off, default)",
+    )
     parser.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint and start over")
     parser.add_argument("--vtu", default=None, help="also write the last step's fields to this VTU file")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -175,6 +181,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args: argparse.Namespace):
     """The :class:`~softgrip_env.fem.sweep.SweepConfig` described by parsed arguments."""
+    from softgrip_env.fem.solver import NewtonSettings
     from softgrip_env.fem.sweep import DEFAULT_FRICTION_COEFFICIENT, SweepConfig
 
     spacing_mm = parse_spacing_mm(args.spacing_mm)
@@ -192,6 +199,8 @@ def config_from_args(args: argparse.Namespace):
         value = getattr(args, name, None)
         if value is not None:
             kwargs[name] = value
+    if getattr(args, "stall_iterations", 0):
+        kwargs["newton"] = NewtonSettings(stall_iterations=args.stall_iterations)
     return SweepConfig.for_load_case(
         args.load_case,
         ball=args.ball,

@@ -4,6 +4,11 @@ mujoco reads ``MUJOCO_GL`` when it is imported, and a missing GL library makes t
 fail, so each candidate backend is probed in a subprocess. When none works, rendering tests are
 skipped with the install hint, physics tests still run with ``MUJOCO_GL=disable``; with
 ``REQUIRE_RENDERING=1`` (as in CI) a missing backend is an error instead.
+
+Hypothesis runs under the profile named by ``HYPOTHESIS_PROFILE``: ``scripts/run_tests.sh`` (the
+README's test command, and CI) picks ``repeatable``, the same examples on every run, so a run is
+repeatable; plain ``pytest`` uses ``search``, new random examples each run, which is how the
+property tests keep finding new bad inputs.
 """
 
 from __future__ import annotations
@@ -13,6 +18,11 @@ import subprocess
 import sys
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("repeatable", derandomize=True)
+settings.register_profile("search", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "search"))
 
 _PROBE = (
     "import mujoco\n"

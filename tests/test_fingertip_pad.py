@@ -303,3 +303,18 @@ def test_fit_on_a_coarse_load_set_matches_the_analytic_curve_to_a_micrometre():
     0.1 % of the 1.36 mm deflection at the top load)."""
     result = fit_fingertip_pad(PadFitConfig(n_loads=6, max_iter=30))
     assert result.error_summary()["max_abs_m"] < 1e-6
+
+
+@pytest.mark.parametrize("field", ["young_modulus_pa", "wall_thickness_m"])
+def test_a_subnormal_pad_value_is_refused_by_its_own_field_with_a_non_empty_range(field):
+    """5e-324 (the smallest float) once made the initial-pressure bound underflow to the empty
+    range [0, 0) and blamed initial_pressure_pa; it is refused by the field itself."""
+    import dataclasses
+
+    from softgrip_env.calibration.fingertip_pad_files import fitted_pad_path
+    from softgrip_env.mjcf.fingertip_pad import load_fingertip_pad
+
+    pad = load_fingertip_pad(fitted_pad_path(10e3))
+    with pytest.raises(ValueError, match=rf"^{field}=5e-324 is invalid: valid range is \[") as info:
+        dataclasses.replace(pad, **{field: 5e-324})
+    assert "[0, 0)" not in str(info.value)

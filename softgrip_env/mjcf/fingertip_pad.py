@@ -181,14 +181,20 @@ class FingertipPad:
 
     def __post_init__(self) -> None:
         # a pad on a finger: its sizes are those of a finger's parts (softgrip_env.ranges)
+        # (a film thinner than 1 um is no moulded wall, and a pad under 10 um across holds no fluid;
+        # the bounds also keep the ranges below from collapsing or underflowing to empty ones)
         r_max = ranges.FINGER_FEATURE_M.hi
-        _check_range(self, "radius_m", 0.0, r_max, lo_open=True, reason=ranges.FINGER_FEATURE_M.reason)
+        _check_range(self, "radius_m", 1e-5, r_max, reason=ranges.FINGER_FEATURE_M.reason)
         r = self.radius_m
-        _check_range(
-            self, "wall_thickness_m", 0.0, r, lo_open=True, hi_open=True, reason=f"thinner than radius_m={r!r}"
-        )
+        _check_range(self, "wall_thickness_m", 1e-6, r, hi_open=True, reason=f"thinner than radius_m={r!r}")
         _check_range(self, "length_m", 0.0, ranges.FINGER_SECTION_M.hi, lo_open=True, reason="across a finger")
-        _check_range(self, "young_modulus_pa", 0.0, 6 * ranges.YEOH_C10_PA.hi, lo_open=True, reason="an elastomer")
+        _check_range(
+            self,
+            "young_modulus_pa",
+            6 * ranges.YEOH_C10_PA.lo,
+            6 * ranges.YEOH_C10_PA.hi,
+            reason="an elastomer, E = 6 C10",
+        )
         p_max = 2.0 * self.wall_thickness_m * self.young_modulus_pa / r
         _check_range(
             self,

@@ -24,22 +24,28 @@ from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
 from softgrip_env.mjcf.finger_models import registry
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_case_arguments(parser: argparse.ArgumentParser) -> None:
+    """The flags of a run's case, shared with ``softgrip lift``: pressure, spacing, finger model and
+    actuation file (the paper's 20 kPa and RS 30 mm by default)."""
     lo_m, hi_m = spacing_range_m()
     parser.add_argument(
         "--pressure-kpa",
         type=number(0.0, MAX_PRESSURE_LIMIT_PA / units.KPA, "kPa"),
         default=20.0,
-        help="chamber pressure (kPa), up to the actuation's max_pressure_pa",
+        help="chamber pressure (kPa; the paper's 20), up to the actuation's max_pressure_pa",
     )
     parser.add_argument(
         "--spacing-mm",
         type=number(lo_m / units.MM, hi_m / units.MM, "mm", lo_open=True),
         default=30.0,
-        help="radial spacing RS (mm)",
+        help="radial spacing RS (mm; the paper's 30)",
     )
     parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_case_arguments(parser)
     parser.add_argument(
         "--ball-density-kg-m3",
         type=number(10.0, 25000.0, "kg/m^3"),

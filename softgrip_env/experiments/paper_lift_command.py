@@ -13,31 +13,14 @@ import argparse
 from pathlib import Path
 
 from softgrip_env import units
-from softgrip_env.cli_args import number, spacing_range_m
 from softgrip_env.experiments.free_ball import FreeBallConfig, reproduce_paper_lift
 from softgrip_env.experiments.free_ball_outputs import CASE_LABELS, PAPER_LIFT_FILES, write_paper_lift_outputs
-from softgrip_env.experiments.lift_command import check_pressure_flag
+from softgrip_env.experiments.lift_command import add_case_arguments, check_pressure_flag
 from softgrip_env.io_utils import OutputFolder
-from softgrip_env.mjcf.actuation import MAX_PRESSURE_LIMIT_PA
-from softgrip_env.mjcf.finger_models import registry
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    lo_m, hi_m = spacing_range_m()
-    parser.add_argument(
-        "--pressure-kpa",
-        type=number(0.0, MAX_PRESSURE_LIMIT_PA / units.KPA, "kPa"),
-        default=20.0,
-        help="chamber pressure (kPa; the paper's 20), up to the actuation's max_pressure_pa",
-    )
-    parser.add_argument(
-        "--spacing-mm",
-        type=number(lo_m / units.MM, hi_m / units.MM, "mm", lo_open=True),
-        default=30.0,
-        help="radial spacing RS (mm; the paper's 30)",
-    )
-    parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
-    parser.add_argument("--actuation-file", default=None, help="fitted actuation JSON (default: the model's default)")
+    add_case_arguments(parser)
     parser.add_argument("--no-video", action="store_true", help="skip the MP4/GIF")
     parser.add_argument("--out", type=Path, default=Path("outputs/lift"), help="output folder")
 

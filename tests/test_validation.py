@@ -47,12 +47,15 @@ def test_both_fits_find_the_contact_onset_of_the_sweeps_they_were_fitted_to_with
         assert abs(r["onset"]["model_kpa"] - r["onset"]["fem_kpa"]) <= ONSET_TOL_PA / 1e3
 
 
-def test_softgrip_validate_writes_its_report_and_names_the_sweeps_it_lacks(tmp_path, capsys):
+def test_softgrip_validate_reports_every_shipped_validation_case_for_both_models(tmp_path, capsys):
     assert main(["validate", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "validation.json").read_text())
     report = (tmp_path / "report.md").read_text()
-    for name in doc["missing_sweeps"]:
-        assert name in report
+    assert {(r["sweep"], r["finger_model"]) for r in doc["cases"]} == {
+        (s, m) for s in ("paper_ball_rs33.csv", "paper_ball_rs45.csv") for m in ("chain", "rod")
+    }
+    for r in doc["cases"]:
+        assert r["case"] in report
     assert sorted(json.loads((tmp_path / "manifest.json").read_text())["files"]) == sorted(
         p.name for p in tmp_path.iterdir()
     )

@@ -43,6 +43,7 @@ def _run(args, spec, out) -> int:
     args.pressures_kpa = ",".join(f"{p:g}" for p in spec.pressures_kpa)
     args.self_contact = args.gravity = args.base_plate = None
     args.stall_iterations = spec.stall_iterations
+    args.secant_retry = spec.secant_retry
     return sweep_command.run_from_args(args)
 
 

@@ -72,6 +72,29 @@ def test_load_case_sets_the_switches_and_each_switch_overrides_it():
     assert custom.to_dict()["load_case"] == "custom"
 
 
+def test_the_solver_guards_reach_the_config_and_the_shipped_rs40_specs_use_them():
+    """``--stall-iterations`` and ``--secant-retry`` set the Newton settings of the sweep (and so
+    its fingerprint); the shipped physical RS 40 mm specs run with both, the other shipped
+    sweeps with neither, so their fingerprints stay those they were solved with."""
+    from softgrip_env.fem.shipped import shipped_set
+
+    plain = sweep_command.config_from_args(_parse(sweep_command, ["--load-case", "physical", "--spacing-mm", "40"]))
+    guarded = sweep_command.config_from_args(
+        _parse(
+            sweep_command,
+            ["--load-case", "physical", "--spacing-mm", "40", "--stall-iterations", "3", "--secant-retry"],
+        )
+    )
+    assert (guarded.newton.stall_iterations, guarded.newton.secant_retry) == (3, True)
+    assert (plain.newton.stall_iterations, plain.newton.secant_retry) == (0, False)
+    for spec in shipped_set("physical") + shipped_set("paper"):
+        hard = spec.load_case == "physical" and spec.spacing_mm == 40.0
+        newton = spec.config().newton
+        assert (newton.stall_iterations > 0, newton.secant_retry) == (hard, hard), spec
+    rs40 = next(s for s in shipped_set("physical") if s.spacing_mm == 40.0 and s.ball == "bonded")
+    assert rs40.config().fingerprint() == guarded.fingerprint()
+
+
 @pytest.mark.parametrize(
     ("argv", "flag"),
     [

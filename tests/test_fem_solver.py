@@ -327,3 +327,78 @@ def test_the_stall_guard_off_leaves_a_sweeps_fingerprint_as_it_was():
     assert on.to_dict()["newton"]["stall_iterations"] == 3 and on.fingerprint() != off.fingerprint()
     with pytest.raises(ValueError, match="stall_iterations"):
         NewtonSettings(stall_iterations=True)
+
+
+class _CubicSprings:
+    """A three-dof hardening spring chain, R(u; p) = K u + c u^3 - p f: the smallest problem with
+    the solver's model interface, so that the increment logic is tested in milliseconds."""
+
+    n_free = 3
+
+    def __init__(self):
+        self.k = np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.0]]) * 1e3  # N/m
+        self.c = 1e7  # N/m^3
+        self.f = np.array([0.0, 0.0, 1e-3])  # m^2: the pressure's load on each dof per Pa
+
+    def initial_contact_state(self):
+        return None
+
+    def evaluate(self, u, p, contact, tangent):
+        from softgrip_env.fem.model import Evaluation
+
+        r = self.k @ u + self.c * u**3 - p * self.f
+        k = self.k + np.diag(3 * self.c * u**2) if tangent else None
+        return Evaluation(valid=True, residual=r, load_norm=float(np.linalg.norm(p * self.f)), k_data=k, symmetric=False)
+
+    def matrix(self, ev):
+        from scipy import sparse
+
+        return sparse.csr_matrix(ev.k_data)
+
+
+def test_the_secant_retry_solves_an_increment_the_tangent_start_could_not_without_cutting_it(monkeypatch):
+    """An increment that fails from the tangent predictor is, with ``secant_retry``, solved again
+    from the secant extrapolation at the same pressure (no cut: every increment is the planned
+    step); without it the failure halves the increment, again after each success, until the
+    increment falls below ``min_increment_pa``. The failure is injected for starts made by the
+    tangent predictor, so the claim is about the retry's logic only."""
+    from softgrip_env.fem import solver as solver_module
+
+    original = solver_module.NewtonSolver.solve_increment
+    original_predict = solver_module.NewtonSolver._predict
+
+    def predict(self, state, p_try, *, allow_tangent=True):
+        guess, kind = original_predict(self, state, p_try, allow_tangent=allow_tangent)
+        self._last_kind = kind
+        return guess, kind
+
+    def fail_from_tangent(self, start, pressure_pa, u_guess):
+        if self._last_kind == "tangent":
+            raise solver_module._IncrementFailed("injected failure from the tangent start")
+        return original(self, start, pressure_pa, u_guess)
+
+    monkeypatch.setattr(solver_module.NewtonSolver, "_predict", predict)
+    monkeypatch.setattr(solver_module.NewtonSolver, "solve_increment", fail_from_tangent)
+
+    def run(retry: bool) -> list[float]:
+        settings = NewtonSettings(initial_increment_pa=1e3, min_increment_pa=300.0, growth=1.0, secant_retry=retry)
+        solver = NewtonSolver(_CubicSprings(), make_linear_solver("superlu"), settings)
+        state, ends = solver.initial_state(), []
+        for target in (1e3, 2e3, 3e3, 4e3):
+            state, logs = solver.advance(state, target)
+            ends += [lg.pressure_pa for lg in logs]
+        return ends
+
+    assert run(True) == [1e3, 2e3, 3e3, 4e3]
+    with pytest.raises(NonConvergenceError, match="injected failure"):
+        run(False)
+
+
+def test_the_secant_retry_off_leaves_a_sweeps_fingerprint_as_it_was():
+    """Sweeps solved before the retry existed keep their fingerprints: it enters the fingerprint
+    only when it is on; a non-bool is refused by name."""
+    off, on = _config(), _config(newton=NewtonSettings(secant_retry=True))
+    assert "secant_retry" not in off.to_dict()["newton"]
+    assert on.to_dict()["newton"]["secant_retry"] is True and on.fingerprint() != off.fingerprint()
+    with pytest.raises(ValueError, match="secant_retry"):
+        NewtonSettings(secant_retry=1)

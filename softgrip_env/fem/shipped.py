@@ -29,6 +29,8 @@ class SweepSpec:
         mesh: mesh level.
         stall_iterations: the Newton solver's stall guard
             (:attr:`~softgrip_env.fem.solver.NewtonSettings.stall_iterations`); 0: off.
+        secant_retry: retry a failed increment from the secant predictor
+            (:attr:`~softgrip_env.fem.solver.NewtonSettings.secant_retry`).
     """
 
     load_case: str
@@ -37,6 +39,7 @@ class SweepSpec:
     pressures_kpa: tuple[float, ...] = tuple(float(p) for p in range(5, 61, 5))
     mesh: str = "default"
     stall_iterations: int = 0
+    secant_retry: bool = False
 
     @property
     def file_name(self) -> str:
@@ -56,8 +59,10 @@ class SweepSpec:
         from softgrip_env.fem.solver import NewtonSettings
         from softgrip_env.fem.sweep import SweepConfig
 
-        if self.stall_iterations:
-            kwargs.setdefault("newton", NewtonSettings(stall_iterations=self.stall_iterations))
+        if self.stall_iterations or self.secant_retry:
+            kwargs.setdefault(
+                "newton", NewtonSettings(stall_iterations=self.stall_iterations, secant_retry=self.secant_retry)
+            )
         return SweepConfig.for_load_case(
             self.load_case,
             radial_spacing_m=None if self.spacing_mm is None else self.spacing_mm * units.MM,
@@ -73,10 +78,11 @@ def shipped_set(load_case: str) -> tuple[SweepSpec, ...]:
     specs = [SweepSpec(load_case, None)]
     for ball in ("bonded", "free"):
         for rs in (30.0, 35.0, 40.0):
-            # the physical RS 40 mm sweeps stall in their line search at 45-50 kPa (see
-            # NewtonSettings.stall_iterations); the guard cuts those increments at once
-            guard = 3 if (load_case == "physical" and rs == 40.0) else 0
-            specs.append(SweepSpec(load_case, rs, ball, stall_iterations=guard))
+            # the physical RS 40 mm sweeps stall in their line search at 45-50 kPa from the tangent
+            # predictor (NewtonSettings.stall_iterations, .secant_retry): the guard cuts such an
+            # increment at once and the retry solves it from the secant start
+            hard = load_case == "physical" and rs == 40.0
+            specs.append(SweepSpec(load_case, rs, ball, stall_iterations=3 if hard else 0, secant_retry=hard))
     return tuple(specs)
 
 

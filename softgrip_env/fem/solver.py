@@ -91,6 +91,14 @@ class NewtonSettings:
             RS 40 mm sweeps, where it spent 25 iterations (about 2 minutes) per failed increment
             at a residual of 2e-3 while the halved increments converged in 3-4.
         stall_step_length: the step length below which an iteration counts as stalled (dimensionless).
+        secant_retry: when an increment that started from the tangent predictor fails, try the
+            same increment once more from the secant extrapolation of the last two converged
+            states before cutting it. Off by default (and then out of the fingerprint). The
+            tangent predictor is the linear response to the whole load step: across a contact
+            event (rib walls or ball coming into contact) it drives the surfaces deep into each
+            other, and measured on the physical RS 40 mm static-ball sweep the Newton iterations
+            from there stalled at |R|/|f| 2e-3 to 4e-5 in every increment from 45 to 50 kPa, while
+            the same increments from the secant start converged quadratically in 3-8 iterations.
     """
 
     residual_rtol: float = 1e-8
@@ -106,6 +114,7 @@ class NewtonSettings:
     predictor: str = "tangent"
     stall_iterations: int = 0
     stall_step_length: float = 1e-3
+    secant_retry: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -135,14 +144,19 @@ class NewtonSettings:
             raise ValueError(f"stall_iterations={self.stall_iterations!r} is invalid: valid range is integers >= 0")
         if not (isinstance(self.stall_step_length, float) and 0.0 < self.stall_step_length < 1.0):
             raise ValueError(f"stall_step_length={self.stall_step_length!r} is invalid: valid range is (0, 1)")
+        if not isinstance(self.secant_retry, bool):
+            raise ValueError(f"secant_retry={self.secant_retry!r} is invalid: valid values are (True, False)")
 
     def fingerprint_dict(self) -> dict:
-        """The settings that enter a sweep's fingerprint: all of them, the stall guard only when it is
-        on (so that sweeps solved before it existed keep their fingerprints)."""
+        """The settings that enter a sweep's fingerprint: all of them, the stall guard and the secant
+        retry only when they are on (so that sweeps solved before they existed keep their
+        fingerprints)."""
         d = dataclasses.asdict(self)
         if self.stall_iterations == 0:
             d.pop("stall_iterations")
             d.pop("stall_step_length")
+        if not self.secant_retry:
+            d.pop("secant_retry")
         return d
 
 
@@ -331,22 +345,24 @@ class NewtonSolver:
                 raise _IncrementFailed(f"the line search stalled for {stalled} iterations (|R|/|f| = {ratio:.3g})")
         raise _IncrementFailed(f"no convergence in {s.max_iterations} iterations (last |R|/|f| = {ratio:.3g})")
 
-    def _predict(self, state: SolverState, p_try: float) -> np.ndarray:
-        """Start of the increment to ``p_try``: the tangent (Euler) predictor when the last
-        factorisation is at hand (one back-substitution: ``u + K^-1 (-R(u; p_try))``), else the
-        secant extrapolation of the last two states, else the last state."""
-        if self.settings.predictor == "tangent" and state.evaluation is not None and self._factor_fresh:
+    def _predict(self, state: SolverState, p_try: float, *, allow_tangent: bool = True) -> tuple[np.ndarray, str]:
+        """Start of the increment to ``p_try`` and the name of the predictor that made it: the
+        tangent (Euler) predictor when the last factorisation is at hand (one back-substitution:
+        ``u + K^-1 (-R(u; p_try))``), else the secant extrapolation of the last two states, else
+        the last state."""
+        tangent_ok = allow_tangent and self.settings.predictor == "tangent"
+        if tangent_ok and state.evaluation is not None and self._factor_fresh:
             ev = self._evaluate(state.u_free, p_try, state.contact, False)
             if ev.valid:
                 t = time.perf_counter()
                 du = self.linear_solver.resolve(-ev.residual)
                 self.linear_solve_seconds += time.perf_counter() - t
                 if du is not None and np.all(np.isfinite(du)):
-                    return state.u_free + du
+                    return state.u_free + du, "tangent"
         if state.previous_u_free is not None:
             f = (p_try - state.pressure_pa) / (state.pressure_pa - state.previous_pressure_pa)
-            return state.u_free + f * (state.u_free - state.previous_u_free)
-        return state.u_free
+            return state.u_free + f * (state.u_free - state.previous_u_free), "secant"
+        return state.u_free, "last"
 
     # ------------------------------------------------------------------ load path
     def advance(self, state: SolverState, target_pa: float) -> tuple[SolverState, list[IncrementLog]]:
@@ -362,9 +378,15 @@ class NewtonSolver:
             p_try = min(state.pressure_pa + dp, target_pa)
             if target_pa - p_try < 0.2 * dp:
                 p_try = target_pa
-            guess = self._predict(state, p_try)
+            guess, kind = self._predict(state, p_try)
             try:
-                u, ev, log = self.solve_increment(state, p_try, guess)
+                try:
+                    u, ev, log = self.solve_increment(state, p_try, guess)
+                except _IncrementFailed:
+                    if not (s.secant_retry and kind == "tangent" and state.previous_u_free is not None):
+                        raise
+                    guess, kind = self._predict(state, p_try, allow_tangent=False)
+                    u, ev, log = self.solve_increment(state, p_try, guess)
             except _IncrementFailed as exc:
                 self._factor_fresh = False
                 new_dp = 0.5 * min(dp, p_try - state.pressure_pa)

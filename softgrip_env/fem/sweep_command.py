@@ -174,6 +174,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0,
         help="cut an increment after this many Newton iterations whose line search stalls (0: off, default)",
     )
+    parser.add_argument(
+        "--secant-retry",
+        action="store_true",
+        help="retry an increment that fails from the tangent predictor once from the secant predictor",
+    )
     parser.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint and start over")
     parser.add_argument("--vtu", default=None, help="also write the last step's fields to this VTU file")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -199,8 +204,9 @@ def config_from_args(args: argparse.Namespace):
         value = getattr(args, name, None)
         if value is not None:
             kwargs[name] = value
-    if getattr(args, "stall_iterations", 0):
-        kwargs["newton"] = NewtonSettings(stall_iterations=args.stall_iterations)
+    stall, retry = getattr(args, "stall_iterations", 0), getattr(args, "secant_retry", False)
+    if stall or retry:
+        kwargs["newton"] = NewtonSettings(stall_iterations=stall, secant_retry=retry)
     return SweepConfig.for_load_case(
         args.load_case,
         ball=args.ball,

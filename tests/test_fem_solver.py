@@ -348,7 +348,9 @@ class _CubicSprings:
 
         r = self.k @ u + self.c * u**3 - p * self.f
         k = self.k + np.diag(3 * self.c * u**2) if tangent else None
-        return Evaluation(valid=True, residual=r, load_norm=float(np.linalg.norm(p * self.f)), k_data=k, symmetric=False)
+        return Evaluation(
+            valid=True, residual=r, load_norm=float(np.linalg.norm(p * self.f)), k_data=k, symmetric=False
+        )
 
     def matrix(self, ev):
         from scipy import sparse

@@ -37,7 +37,8 @@ TARGET_S = {"free": 180.0, "ball": 300.0}
 
 def _worker(case: str, mesh: str, load_case: str = "paper") -> dict:
     from softgrip_env import units
-    from softgrip_env.fem.sweep import SweepConfig, run_pressure_sweep
+    from softgrip_env.fem.sweep_config import SweepConfig
+    from softgrip_env.fem.sweep_runner import run_pressure_sweep
 
     ball = "free" if case.startswith("fb") else "bonded"
     rs = case[2:] if case.startswith("fb") else case

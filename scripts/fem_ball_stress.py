@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from softgrip_env import units  # noqa: E402
 from softgrip_env.fem.ball_stress import ball_loads_from_contact, solve_ball_stress  # noqa: E402
 from softgrip_env.fem.shipped import SweepSpec  # noqa: E402
-from softgrip_env.fem.sweep import run_pressure_sweep  # noqa: E402
+from softgrip_env.fem.sweep_runner import run_pressure_sweep  # noqa: E402
 from softgrip_env.io_utils import atomic_write_json  # noqa: E402
 
 CASES = ((30.0, "bonded", 60.0), (35.0, "bonded", 60.0), (40.0, "bonded", 60.0), (30.0, "free", 20.0))

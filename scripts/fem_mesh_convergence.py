@@ -24,7 +24,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "2")
 
 def main(argv: list[str] | None = None) -> int:
     from softgrip_env import units
-    from softgrip_env.fem.sweep import SweepConfig, run_pressure_sweep
+    from softgrip_env.fem.sweep_config import SweepConfig
+    from softgrip_env.fem.sweep_runner import run_pressure_sweep
     from softgrip_env.io_utils import atomic_write_json, atomic_write_text
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -3,7 +3,7 @@
 ``tests/test_fem_solver.py`` runs a whole sweep over a truncated checkpoint and one of another
 mesh; these tests cover the other kinds of damage of issue 15 (an empty file, a bad CRC, unreadable
 metadata, non-finite values) directly on the loader, without a solve: a loader that returns None
-makes :func:`softgrip_env.fem.sweep.run_pressure_sweep` start from the initial state.
+makes :func:`softgrip_env.fem.sweep_runner.run_pressure_sweep` start from the initial state.
 """
 
 from __future__ import annotations
@@ -15,9 +15,10 @@ import zipfile
 import numpy as np
 import pytest
 
-from softgrip_env.fem import sweep as sweep_mod
+from softgrip_env.fem import checkpoint
+from softgrip_env.fem.checkpoint import CorruptCheckpointWarning
 from softgrip_env.fem.solver import SolverState
-from softgrip_env.fem.sweep import CorruptCheckpointWarning, SweepConfig
+from softgrip_env.fem.sweep_config import SweepConfig
 
 N_FREE = 12
 """Free dofs of the stand-in state (the loader only checks shapes against what it is told)."""
@@ -26,15 +27,15 @@ CONFIG = SweepConfig(mesh="coarse", pressures_pa=(5e3, 10e3))
 
 
 def _saved(tmp_path, config: SweepConfig = CONFIG, u_free: np.ndarray | None = None):
-    path = sweep_mod.checkpoint_path_for(tmp_path / "sweep.csv")
+    path = checkpoint.checkpoint_path_for(tmp_path / "sweep.csv")
     u = np.linspace(0.0, 1e-3, N_FREE) if u_free is None else u_free
     state = SolverState(pressure_pa=5e3, u_free=u, contact=None, increment_pa=2e3)
-    sweep_mod._save_checkpoint(path, config, state, [])
+    checkpoint.save_checkpoint(path, config, state, [])
     return path
 
 
 def _load(path):
-    return sweep_mod._load_checkpoint(path, CONFIG, N_FREE, CONTACT_SHAPE)
+    return checkpoint.load_checkpoint(path, CONFIG, N_FREE, CONTACT_SHAPE)
 
 
 def _flip_a_byte_of(path, member: str) -> None:
@@ -120,6 +121,6 @@ def test_a_damaged_checkpoint_that_cannot_be_moved_aside_is_an_os_error_naming_i
     def refuse(src, dst):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(sweep_mod.os, "replace", refuse)
+    monkeypatch.setattr(checkpoint.os, "replace", refuse)
     with pytest.raises(OSError, match=r"sweep.csv.checkpoint.npz could not be read \(EOFError.*Permission denied"):
         _load(path)

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from softgrip_env import units
-from softgrip_env.fem.sweep import SweepConfig, run_pressure_sweep
+from softgrip_env.fem.sweep_config import SweepConfig
+from softgrip_env.fem.sweep_runner import run_pressure_sweep
 
 
 @pytest.mark.slow

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from softgrip_env import units
-from softgrip_env.fem import sweep as sweep_mod
+from softgrip_env.fem import checkpoint
 from softgrip_env.fem.linear_solvers import make_linear_solver
 from softgrip_env.fem.mesh import build_finger_mesh
 from softgrip_env.fem.model import FingerModel
 from softgrip_env.fem.solver import NewtonSettings, NewtonSolver, NonConvergenceError
-from softgrip_env.fem.sweep import CSV_COLUMNS, SweepConfig, run_and_write, run_pressure_sweep
+from softgrip_env.fem.sweep_config import DEFAULT_PRESSURES_PA, SweepConfig
+from softgrip_env.fem.sweep_files import CSV_COLUMNS
+from softgrip_env.fem.sweep_runner import run_and_write, run_pressure_sweep
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.materials import Yeoh
 
@@ -160,11 +162,11 @@ def test_interrupted_sweep_resumes_from_its_last_converged_pressure(tmp_path, mo
     with pytest.raises(KeyboardInterrupt):
         run_and_write(cfg, out, progress=False)
     assert not out.exists()
-    assert sweep_mod.checkpoint_path_for(out).exists()
+    assert checkpoint.checkpoint_path_for(out).exists()
     monkeypatch.setattr(NewtonSolver, "advance", real_advance)
     result = run_and_write(cfg, out, progress=False)
     assert result.resumed_from_pa == FREE_PRESSURES_PA[0]
-    assert not sweep_mod.checkpoint_path_for(out).exists()
+    assert not checkpoint.checkpoint_path_for(out).exists()
     for a, b in zip(result.steps, reference.steps, strict=True):
         ta, tb = a.outputs.tip_displacement_m, b.outputs.tip_displacement_m
         assert np.linalg.norm(ta - tb) <= 1e-6 * np.linalg.norm(tb)
@@ -177,15 +179,15 @@ def test_a_corrupt_checkpoint_is_set_aside_and_the_sweep_starts_over(tmp_path, d
     rows as a clean run (1e-6 relative), instead of failing on every rerun."""
     cfg = _config(pressures_pa=FREE_PRESSURES_PA)
     out = tmp_path / "sweep.csv"
-    ckpt = sweep_mod.checkpoint_path_for(out)
+    ckpt = checkpoint.checkpoint_path_for(out)
     solver = NewtonSolver(FingerModel(build_finger_mesh(SMALL, "coarse", "hex27"), MATERIAL), make_linear_solver())
     state = solver.initial_state()
     if damage == "wrong_shape":
         state.u_free = np.zeros(17)
-    sweep_mod._save_checkpoint(ckpt, cfg, state, [])
+    checkpoint.save_checkpoint(ckpt, cfg, state, [])
     if damage == "truncated":
         ckpt.write_bytes(ckpt.read_bytes()[:200])
-    with pytest.warns(sweep_mod.CorruptCheckpointWarning, match="sweep.csv.checkpoint.npz"):
+    with pytest.warns(checkpoint.CorruptCheckpointWarning, match="sweep.csv.checkpoint.npz"):
         result = run_and_write(cfg, out, progress=False)
     assert result.resumed_from_pa is None
     assert ckpt.with_name(ckpt.name + ".corrupt").exists()
@@ -276,7 +278,7 @@ def test_invalid_sweep_configuration_raises_value_error_naming_the_parameter(kwa
 
 def test_default_pressures_are_the_papers_twelve_steps():
     """5 to 60 kPa in 5 kPa steps (Jo & Ngu 2024)."""
-    assert sweep_mod.DEFAULT_PRESSURES_PA == tuple(p * units.KPA for p in range(5, 61, 5))
+    assert DEFAULT_PRESSURES_PA == tuple(p * units.KPA for p in range(5, 61, 5))
 
 
 def test_solver_and_thread_environment_variables_are_validated_under_their_own_names(monkeypatch):

@@ -30,7 +30,7 @@ from softgrip_env.calibration.fit import FitConfig
 from softgrip_env.checks import InvalidTypeError, check_int, check_real
 from softgrip_env.envs.lifting_ball import LiftingBallEnv
 from softgrip_env.envs.static_ball import StaticBallEnv
-from softgrip_env.fem.sweep import SweepConfig
+from softgrip_env.fem.sweep_config import SweepConfig
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.materials import KE_575_U, Yeoh, drucker_stability, nominal_stress_pa

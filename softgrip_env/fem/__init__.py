@@ -12,7 +12,10 @@ pressure), :mod:`~softgrip_env.fem.contact` (frictional penalty contact with the
 :mod:`~softgrip_env.fem.model` (residual and tangent), :mod:`~softgrip_env.fem.solver` (Newton,
 energy line search, load stepping), :mod:`~softgrip_env.fem.linear_solvers` (PARDISO and
 fallbacks), :mod:`~softgrip_env.fem.outputs` (reported quantities, VTU),
-:mod:`~softgrip_env.fem.sweep` (runner, checkpoints, CSV + JSON), and
+:mod:`~softgrip_env.fem.sweep_config` (what a sweep solves, load cases, fingerprint),
+:mod:`~softgrip_env.fem.sweep_runner` (the pressure loop), :mod:`~softgrip_env.fem.checkpoint`
+(resuming a killed sweep), :mod:`~softgrip_env.fem.sweep_result` and
+:mod:`~softgrip_env.fem.sweep_files` (the result, its CSV + JSON), and
 :mod:`~softgrip_env.fem.identification` (the stiffness scale and ball height search).
 """
 
@@ -21,12 +24,12 @@ from __future__ import annotations
 import importlib
 
 _LAZY = {
-    "SweepConfig": "softgrip_env.fem.sweep",
-    "SweepResult": "softgrip_env.fem.sweep",
-    "run_pressure_sweep": "softgrip_env.fem.sweep",
-    "run_and_write": "softgrip_env.fem.sweep",
-    "CSV_COLUMNS": "softgrip_env.fem.sweep",
-    "DEFAULT_PRESSURES_PA": "softgrip_env.fem.sweep",
+    "SweepConfig": "softgrip_env.fem.sweep_config",
+    "SweepResult": "softgrip_env.fem.sweep_result",
+    "run_pressure_sweep": "softgrip_env.fem.sweep_runner",
+    "run_and_write": "softgrip_env.fem.sweep_runner",
+    "CSV_COLUMNS": "softgrip_env.fem.sweep_files",
+    "DEFAULT_PRESSURES_PA": "softgrip_env.fem.sweep_config",
     "NonConvergenceError": "softgrip_env.fem.solver",
     "NewtonSettings": "softgrip_env.fem.solver",
     "build_finger_mesh": "softgrip_env.fem.mesh",

@@ -2,7 +2,7 @@
 the tests that check them agree.
 
 * ``calibration/fem_sweeps/``: the paper's load case, and ``calibration/fem_sweeps/physical/``
-  the physical one (:data:`softgrip_env.fem.sweep.LOAD_CASES`): free bending, the static ball
+  the physical one (:data:`softgrip_env.fem.sweep_config.LOAD_CASES`): free bending, the static ball
   and the free ball at RS 30 / 35 / 40 mm, 5..60 kPa in 5 kPa steps, default mesh.
 * ``calibration/fem_sweeps/validation/``: sweeps no fit uses (:data:`VALIDATION`);
 * ``tests/golden/fem/``: a few coarse-mesh sweeps of both load cases that the test suite runs
@@ -52,9 +52,9 @@ class SweepSpec:
         return f"{self.load_case}_{self.file_name}"
 
     def config(self, **kwargs):
-        """The :class:`~softgrip_env.fem.sweep.SweepConfig` of this sweep."""
+        """The :class:`~softgrip_env.fem.sweep_config.SweepConfig` of this sweep."""
         from softgrip_env.fem.solver import NewtonSettings
-        from softgrip_env.fem.sweep import SweepConfig
+        from softgrip_env.fem.sweep_config import SweepConfig
 
         if self.stall_iterations:
             kwargs.setdefault("newton", NewtonSettings(stall_iterations=self.stall_iterations))

@@ -180,9 +180,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args: argparse.Namespace):
-    """The :class:`~softgrip_env.fem.sweep.SweepConfig` described by parsed arguments."""
+    """The :class:`~softgrip_env.fem.sweep_config.SweepConfig` described by parsed arguments."""
     from softgrip_env.fem.solver import NewtonSettings
-    from softgrip_env.fem.sweep import DEFAULT_FRICTION_COEFFICIENT, SweepConfig
+    from softgrip_env.fem.sweep_config import DEFAULT_FRICTION_COEFFICIENT, SweepConfig
 
     spacing_mm = parse_spacing_mm(args.spacing_mm)
     pressures = parse_pressures_kpa(args.pressures_kpa)
@@ -233,8 +233,9 @@ def run_from_args(args: argparse.Namespace) -> int:
     solved (the CLI boundary reports them); the checkpoint beside the output survives a kill.
     """
     config = config_from_args(args)
+    from softgrip_env.fem.checkpoint import checkpoint_path_for
     from softgrip_env.fem.solver import NonConvergenceError
-    from softgrip_env.fem.sweep import checkpoint_path_for, run_pressure_sweep
+    from softgrip_env.fem.sweep_runner import run_pressure_sweep
 
     out = check_writable_file(args.out if args.out else default_out_path(config), "--out")
     if args.vtu:

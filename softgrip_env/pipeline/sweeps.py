@@ -1,7 +1,7 @@
 """Stage ``sweeps``: the shipped FEM sweeps of both load cases.
 
 A sweep is current when its JSON sidecar records the configuration fingerprint
-(:meth:`softgrip_env.fem.sweep.SweepConfig.fingerprint`: geometry, material, mesh, load case,
+(:meth:`softgrip_env.fem.sweep_config.SweepConfig.fingerprint`: geometry, material, mesh, load case,
 pressures, solver settings) that its :class:`~softgrip_env.fem.shipped.SweepSpec` gives with
 today's code. Changes to the FEM code that leave the configuration alone are caught by the
 golden coarse set (``tests/test_fem_golden.py``), not here: re-solving every shipped sweep on
@@ -57,7 +57,7 @@ class SweepsStage:
                 if not i.ok:
                     i.reason += "; solve with --run-fem"
             return items
-        from softgrip_env.fem.sweep import run_and_write
+        from softgrip_env.fem.sweep_runner import run_and_write
 
         by_name = {tree.rel(sweep_path(tree, s)): s for s in shipped_specs()}
         for i in items:

@@ -9,6 +9,7 @@ computes anything (:func:`check_writable_dir`, :func:`check_writable_file`).
 
 from __future__ import annotations
 
+import abc
 import ctypes
 import ctypes.util
 import errno
@@ -236,7 +237,50 @@ def _link_tree(src: Path, dst: Path) -> None:
     shutil.copytree(src, dst, copy_function=link_or_copy)
 
 
-class OutputFolder:
+class _StagedOutput(abc.ABC):
+    """What the output sets share: :meth:`prepare` makes the stage (entering), :meth:`commit` puts
+    it in place (leaving normally), :meth:`abort` removes it (leaving by an exception), and the
+    stage's lock is held from the one to the other."""
+
+    stage: Path | None
+    _lock_fd: int | None
+
+    @abc.abstractmethod
+    def prepare(self) -> Path:
+        """Check the destination and make the stage; returns the stage's path."""
+
+    @abc.abstractmethod
+    def commit(self) -> object:
+        """Put the staged files in place."""
+
+    @abc.abstractmethod
+    def _final_dir(self) -> Path:
+        """The folder the staged files end up in (for messages about them)."""
+
+    def abort(self) -> None:
+        """Remove the stage; no target is touched."""
+        if self.stage is not None and self.stage.exists():
+            shutil.rmtree(self.stage, ignore_errors=True)
+        self._release()
+
+    def _release(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+        self.stage = None
+
+    def __enter__(self) -> Path:
+        return self.prepare()
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            _name_final_path(exc, self.stage, self._final_dir())
+            self.abort()
+
+
+class OutputFolder(_StagedOutput):
     """A command's output folder, replaced as a whole: a reader sees the complete old set or the new one.
 
     Entering makes a staging folder ``.<name>.partial-XXXX`` beside the target (the command
@@ -332,30 +376,8 @@ class OutputFolder:
         self._release()
         return target
 
-    def abort(self) -> None:
-        """Remove the stage; the target stays as it was."""
-        if self.stage is not None and self.stage.exists():
-            shutil.rmtree(self.stage, ignore_errors=True)
-        self._release()
 
-    def _release(self) -> None:
-        if self._lock_fd is not None:
-            os.close(self._lock_fd)
-            self._lock_fd = None
-        self.stage = None
-
-    def __enter__(self) -> Path:
-        return self.prepare()
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            self.commit()
-        else:
-            _name_final_path(exc, self.stage, self._final_dir())
-            self.abort()
-
-
-class OutputFiles:
+class OutputFiles(_StagedOutput):
     """A set of files in a folder shared with other files (sweep CSV + JSON sidecar, fitted files, assets).
 
     Entering checks the folder (:func:`check_writable_dir`) and makes a staging folder
@@ -404,28 +426,6 @@ class OutputFiles:
         shutil.rmtree(self.stage)
         self._release()
         return moved
-
-    def abort(self) -> None:
-        """Remove the stage; no target is touched."""
-        if self.stage is not None and self.stage.exists():
-            shutil.rmtree(self.stage, ignore_errors=True)
-        self._release()
-
-    def _release(self) -> None:
-        if self._lock_fd is not None:
-            os.close(self._lock_fd)
-            self._lock_fd = None
-        self.stage = None
-
-    def __enter__(self) -> Path:
-        return self.prepare()
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is None:
-            self.commit()
-        else:
-            _name_final_path(exc, self.stage, self._final_dir())
-            self.abort()
 
 
 def _move_files(stage: Path, folder: Path, last: tuple[str, ...] = ()) -> list[Path]:

@@ -14,13 +14,16 @@ import io
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from softgrip_env import units
 from softgrip_env.experiments.free_ball import PaperLiftComparison
-from softgrip_env.experiments.manifest import write_manifest
-from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
-from softgrip_env.render import write_video
+from softgrip_env.experiments.run_outputs import (
+    finish_figure,
+    pressure_force_cells,
+    pressure_force_columns,
+    start_figure,
+    two_camera_videos,
+    write_run_files,
+)
 
 PAPER_LIFT_FILES = (
     "lift.json",
@@ -53,17 +56,11 @@ REPORT_ROWS = (
 def _timeseries_csv(cmp: PaperLiftComparison) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
+    n_fingers = next(iter(cmp.runs.values())).pressure_pa.shape[1]
     w.writerow(
         [
             "load_case",
-            "time_s",
-            "pressure_cmd_kpa",
-            "pressure0_kpa",
-            "pressure1_kpa",
-            "pressure2_kpa",
-            "contact_force0_n",
-            "contact_force1_n",
-            "contact_force2_n",
+            *pressure_force_columns(n_fingers),
             "ball_dx_mm",
             "ball_dy_mm",
             "ball_dz_mm",
@@ -76,10 +73,7 @@ def _timeseries_csv(cmp: PaperLiftComparison) -> str:
             w.writerow(
                 [
                     case,
-                    f"{res.time_s[k]:.4f}",
-                    f"{res.pressure_cmd_pa[k] / units.KPA:.4f}",
-                    *(f"{v / units.KPA:.4f}" for v in res.pressure_pa[k]),
-                    *(f"{v:.5f}" for v in res.contact_force_n[k]),
+                    *pressure_force_cells(res, k),
                     *(f"{v / units.MM:.6f}" for v in res.ball_disp_m[k]),
                     f"{res.ball_plate_force_n[k]:.5f}",
                     f"{res.finger_max_deformation_m[k] / units.MM:.4f}",
@@ -90,18 +84,8 @@ def _timeseries_csv(cmp: PaperLiftComparison) -> str:
 
 def plot_paper_lift(cmp: PaperLiftComparison, path: Path) -> Path:
     """Pressure, contact force and ball rise against time, both load cases, FEM values dashed."""
-    # matplotlib is the optional plot extra: imported only when a plot is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
     base = next(iter(cmp.runs.values()))
-    axes[0].plot(base.time_s, base.pressure_cmd_pa / units.KPA, "k--", label="command")
-    for i in range(base.pressure_pa.shape[1]):
-        axes[0].plot(base.time_s, base.pressure_pa[:, i] / units.KPA, label=f"finger {i}")
-    axes[0].set_ylabel("chamber pressure (kPa)")
+    plt, fig, axes = start_figure(base)
     for (case, res), color in zip(cmp.runs.items(), ("tab:blue", "tab:orange"), strict=False):
         fem = cmp.fem[case]
         label = CASE_LABELS[case]
@@ -113,18 +97,12 @@ def plot_paper_lift(cmp: PaperLiftComparison, path: Path) -> Path:
     axes[1].set_ylabel("contact force per finger (N)")
     axes[2].set_ylabel("ball rise (mm)")
     axes[2].set_xlabel("time from the start of the pressure ramp (s)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
     c = base.config
-    fig.suptitle(
+    title = (
         f"Lifting-ball case, mount fixed: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, "
         f"{c.finger_model} finger"
     )
-    fig.tight_layout()
-    atomic_save_png(fig, path, dpi=110)
-    plt.close(fig)
-    return path
+    return finish_figure(plt, fig, axes, title, path)
 
 
 def _cell(v: Any) -> str:
@@ -178,8 +156,6 @@ def report_markdown(cmp: PaperLiftComparison, files: list[str]) -> str:
 
 def write_paper_lift_outputs(cmp: PaperLiftComparison, out_dir: str | Path) -> list[Path]:
     """Write the comparison's files into ``out_dir`` atomically; returns their paths."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     base = next(iter(cmp.runs.values()))
     doc = {
         "case": "the paper's lifting-ball case: ball free on the base plate, mount fixed",
@@ -188,22 +164,15 @@ def write_paper_lift_outputs(cmp: PaperLiftComparison, out_dir: str | Path) -> l
         "finger_model": base.config.finger_model,
         "load_cases": cmp.table(),
     }
-    written = [
-        atomic_write_json(out / "lift.json", doc),
-        atomic_write_text(out / "lift_timeseries.csv", _timeseries_csv(cmp)),
-    ]
-    try:
-        written.append(plot_paper_lift(cmp, out / "lift_plots.png"))
-    except ImportError as exc:
-        raise RuntimeError("the lift plots need matplotlib: pip install 'softgrip-env[plot]'") from exc
     filmed = [r for r in cmp.runs.values() if r.frames]
-    if filmed:
-        frames = np.stack(filmed[0].frames)
-        fps = filmed[0].config.sample_hz
-        written.append(write_video(frames, out / "lift.mp4", fps))
-        written.append(write_video(frames[:, ::2, ::2], out / "lift.gif", fps))
-    names_ = [p.name for p in written] + ["report.md", "manifest.json"]
-    written.append(atomic_write_text(out / "report.md", report_markdown(cmp, names_)))
-    wall = sum(r.wall_time_s for r in cmp.runs.values())
-    written.append(write_manifest(out, "paper_lift", base.config, wall, names_))
-    return written
+    return write_run_files(
+        out_dir,
+        summary=doc,
+        timeseries_csv=_timeseries_csv(cmp),
+        plot=lambda path: plot_paper_lift(cmp, path),
+        videos=two_camera_videos(filmed[0].frames, filmed[0].config.sample_hz) if filmed else [],
+        report=lambda names: report_markdown(cmp, names),
+        study="paper_lift",
+        config=base.config,
+        wall_time_s=sum(r.wall_time_s for r in cmp.runs.values()),
+    )

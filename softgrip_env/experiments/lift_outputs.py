@@ -17,9 +17,15 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.experiments.lifting_ball import LiftResult
-from softgrip_env.experiments.manifest import write_manifest
-from softgrip_env.io_utils import atomic_save_png, atomic_write_json, atomic_write_text
-from softgrip_env.render import write_video
+from softgrip_env.experiments.run_outputs import (
+    Video,
+    finish_figure,
+    pressure_force_cells,
+    pressure_force_columns,
+    start_figure,
+    two_camera_videos,
+    write_run_files,
+)
 
 LIFT_FILES = (
     "lift.json",
@@ -37,19 +43,11 @@ LIFT_FILES = (
 def _timeseries_csv(res: LiftResult) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
+    n_fingers = res.pressure_pa.shape[1]
     w.writerow(
         [
-            "time_s",
-            "pressure_cmd_kpa",
-            "pressure0_kpa",
-            "pressure1_kpa",
-            "pressure2_kpa",
-            "contact_force0_n",
-            "contact_force1_n",
-            "contact_force2_n",
-            "contact_net_force0_n",
-            "contact_net_force1_n",
-            "contact_net_force2_n",
+            *pressure_force_columns(n_fingers),
+            *(f"contact_net_force{i}_n" for i in range(n_fingers)),
             "ball_height_above_plate_mm",
             "ball_dz_mm",
             "mount_lift_mm",
@@ -59,10 +57,7 @@ def _timeseries_csv(res: LiftResult) -> str:
     for k in range(len(res.time_s)):
         w.writerow(
             [
-                f"{res.time_s[k]:.4f}",
-                f"{res.pressure_cmd_pa[k] / units.KPA:.4f}",
-                *(f"{v / units.KPA:.4f}" for v in res.pressure_pa[k]),
-                *(f"{v:.5f}" for v in res.contact_force_n[k]),
+                *pressure_force_cells(res, k),
                 *(f"{v:.5f}" for v in res.contact_net_force_n[k]),
                 f"{res.ball_height_m[k] / units.MM:.4f}",
                 f"{res.ball_disp_m[k, 2] / units.MM:.4f}",
@@ -75,18 +70,8 @@ def _timeseries_csv(res: LiftResult) -> str:
 
 def plot_lift(results: list[LiftResult], path: Path) -> Path:
     """Pressure, contact force and ball height against time, one line style per load case."""
-    # matplotlib is the optional plot extra: imported only when a plot is drawn
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
     base = results[0]
-    axes[0].plot(base.time_s, base.pressure_cmd_pa / units.KPA, "k--", label="command")
-    for i in range(base.pressure_pa.shape[1]):
-        axes[0].plot(base.time_s, base.pressure_pa[:, i] / units.KPA, label=f"finger {i}")
-    axes[0].set_ylabel("chamber pressure (kPa)")
+    plt, fig, axes = start_figure(base)
     for res, style in zip(results, ("-", ":"), strict=False):
         case = "with gravity" if res.config.gravity else "paper load case (no gravity)"
         axes[1].plot(res.time_s, res.contact_force_n.sum(axis=1), style, label=f"sum of 3 fingers, {case}")
@@ -96,15 +81,9 @@ def plot_lift(results: list[LiftResult], path: Path) -> Path:
     axes[2].axhline(base.config.success_height_m / units.MM, color="grey", lw=0.8, ls=":", label="lifted threshold")
     axes[2].set_ylabel("height (mm)")
     axes[2].set_xlabel("time (s)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
     c = base.config
-    fig.suptitle(f"Lifting ball: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, {c.finger_model}")
-    fig.tight_layout()
-    atomic_save_png(fig, path, dpi=110)
-    plt.close(fig)
-    return path
+    title = f"Lifting ball: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, {c.finger_model}"
+    return finish_figure(plt, fig, axes, title, path)
 
 
 def _fmt(v: Any) -> Any:
@@ -147,30 +126,23 @@ def write_lift_outputs(res: LiftResult, out_dir: str | Path, with_gravity: LiftR
     ``res`` is the main run (the paper's load case in :func:`reproduce`); ``with_gravity``, when
     given, is reported beside it under ``"with_gravity"``.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     summary = dict(res.summary)
     if with_gravity is not None:
         summary["with_gravity"] = with_gravity.summary
-    written = [
-        atomic_write_json(out / "lift.json", summary),
-        atomic_write_text(out / "lift_timeseries.csv", _timeseries_csv(res)),
-    ]
     runs = [res] + ([with_gravity] if with_gravity is not None else [])
-    try:
-        written.append(plot_lift(runs, out / "lift_plots.png"))
-    except ImportError as exc:
-        raise RuntimeError("the lift plots need matplotlib: pip install 'softgrip-env[plot]'") from exc
-    if res.frames or (with_gravity is not None and with_gravity.frames):
-        fps = res.config.sample_hz
-        if res.frames:
-            frames = np.stack(res.frames)
-            written.append(write_video(frames, out / "lift.mp4", fps))
-            written.append(write_video(frames[:, ::2, ::2], out / "lift.gif", fps))
-        if with_gravity is not None and with_gravity.frames:
-            written.append(write_video(np.stack(with_gravity.frames), out / "lift_with_gravity.mp4", fps))
-    names_ = [p.name for p in written] + ["report.md", "manifest.json"]
-    written.append(atomic_write_text(out / "report.md", _report(summary, names_)))
+    fps = res.config.sample_hz
+    videos = two_camera_videos(res.frames, fps) if res.frames else []
+    if with_gravity is not None and with_gravity.frames:
+        videos.append(Video("lift_with_gravity.mp4", np.stack(with_gravity.frames), fps))
     wall = res.wall_time_s + (with_gravity.wall_time_s if with_gravity is not None else 0.0)
-    written.append(write_manifest(out, "lifting_ball", res.config, wall, names_))
-    return written
+    return write_run_files(
+        out_dir,
+        summary=summary,
+        timeseries_csv=_timeseries_csv(res),
+        plot=lambda path: plot_lift(runs, path),
+        videos=videos,
+        report=lambda names: _report(summary, names),
+        study="lifting_ball",
+        config=res.config,
+        wall_time_s=wall,
+    )

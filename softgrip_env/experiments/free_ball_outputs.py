@@ -15,15 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from softgrip_env import units
+from softgrip_env.experiments import run_outputs
 from softgrip_env.experiments.free_ball import PaperLiftComparison
-from softgrip_env.experiments.run_outputs import (
-    finish_figure,
-    pressure_force_cells,
-    pressure_force_columns,
-    start_figure,
-    two_camera_videos,
-    write_run_files,
-)
 
 PAPER_LIFT_FILES = (
     "lift.json",
@@ -60,7 +53,7 @@ def _timeseries_csv(cmp: PaperLiftComparison) -> str:
     w.writerow(
         [
             "load_case",
-            *pressure_force_columns(n_fingers),
+            *run_outputs.pressure_force_columns(n_fingers),
             "ball_dx_mm",
             "ball_dy_mm",
             "ball_dz_mm",
@@ -73,7 +66,7 @@ def _timeseries_csv(cmp: PaperLiftComparison) -> str:
             w.writerow(
                 [
                     case,
-                    *pressure_force_cells(res, k),
+                    *run_outputs.pressure_force_cells(res, k),
                     *(f"{v / units.MM:.6f}" for v in res.ball_disp_m[k]),
                     f"{res.ball_plate_force_n[k]:.5f}",
                     f"{res.finger_max_deformation_m[k] / units.MM:.4f}",
@@ -85,7 +78,7 @@ def _timeseries_csv(cmp: PaperLiftComparison) -> str:
 def plot_paper_lift(cmp: PaperLiftComparison, path: Path) -> Path:
     """Pressure, contact force and ball rise against time, both load cases, FEM values dashed."""
     base = next(iter(cmp.runs.values()))
-    plt, fig, axes = start_figure(base)
+    plt, fig, axes = run_outputs.start_figure(base)
     for (case, res), color in zip(cmp.runs.items(), ("tab:blue", "tab:orange"), strict=False):
         fem = cmp.fem[case]
         label = CASE_LABELS[case]
@@ -102,7 +95,7 @@ def plot_paper_lift(cmp: PaperLiftComparison, path: Path) -> Path:
         f"Lifting-ball case, mount fixed: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, "
         f"{c.finger_model} finger"
     )
-    return finish_figure(plt, fig, axes, title, path)
+    return run_outputs.finish_figure(plt, fig, axes, title, path)
 
 
 def _cell(v: Any) -> str:
@@ -165,12 +158,12 @@ def write_paper_lift_outputs(cmp: PaperLiftComparison, out_dir: str | Path) -> l
         "load_cases": cmp.table(),
     }
     filmed = [r for r in cmp.runs.values() if r.frames]
-    return write_run_files(
+    return run_outputs.write_run_files(
         out_dir,
         summary=doc,
         timeseries_csv=_timeseries_csv(cmp),
         plot=lambda path: plot_paper_lift(cmp, path),
-        videos=two_camera_videos(filmed[0].frames, filmed[0].config.sample_hz) if filmed else [],
+        videos=run_outputs.two_camera_videos(filmed[0].frames, filmed[0].config.sample_hz) if filmed else [],
         report=lambda names: report_markdown(cmp, names),
         study="paper_lift",
         config=base.config,

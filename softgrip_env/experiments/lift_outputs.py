@@ -16,16 +16,8 @@ from typing import Any
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.experiments import run_outputs
 from softgrip_env.experiments.lifting_ball import LiftResult
-from softgrip_env.experiments.run_outputs import (
-    Video,
-    finish_figure,
-    pressure_force_cells,
-    pressure_force_columns,
-    start_figure,
-    two_camera_videos,
-    write_run_files,
-)
 
 LIFT_FILES = (
     "lift.json",
@@ -46,7 +38,7 @@ def _timeseries_csv(res: LiftResult) -> str:
     n_fingers = res.pressure_pa.shape[1]
     w.writerow(
         [
-            *pressure_force_columns(n_fingers),
+            *run_outputs.pressure_force_columns(n_fingers),
             *(f"contact_net_force{i}_n" for i in range(n_fingers)),
             "ball_height_above_plate_mm",
             "ball_dz_mm",
@@ -57,7 +49,7 @@ def _timeseries_csv(res: LiftResult) -> str:
     for k in range(len(res.time_s)):
         w.writerow(
             [
-                *pressure_force_cells(res, k),
+                *run_outputs.pressure_force_cells(res, k),
                 *(f"{v:.5f}" for v in res.contact_net_force_n[k]),
                 f"{res.ball_height_m[k] / units.MM:.4f}",
                 f"{res.ball_disp_m[k, 2] / units.MM:.4f}",
@@ -71,7 +63,7 @@ def _timeseries_csv(res: LiftResult) -> str:
 def plot_lift(results: list[LiftResult], path: Path) -> Path:
     """Pressure, contact force and ball height against time, one line style per load case."""
     base = results[0]
-    plt, fig, axes = start_figure(base)
+    plt, fig, axes = run_outputs.start_figure(base)
     for res, style in zip(results, ("-", ":"), strict=False):
         case = "with gravity" if res.config.gravity else "paper load case (no gravity)"
         axes[1].plot(res.time_s, res.contact_force_n.sum(axis=1), style, label=f"sum of 3 fingers, {case}")
@@ -83,7 +75,7 @@ def plot_lift(results: list[LiftResult], path: Path) -> Path:
     axes[2].set_xlabel("time (s)")
     c = base.config
     title = f"Lifting ball: {c.pressure_pa / units.KPA:g} kPa, RS {c.spacing_m / units.MM:g} mm, {c.finger_model}"
-    return finish_figure(plt, fig, axes, title, path)
+    return run_outputs.finish_figure(plt, fig, axes, title, path)
 
 
 def _fmt(v: Any) -> Any:
@@ -131,11 +123,11 @@ def write_lift_outputs(res: LiftResult, out_dir: str | Path, with_gravity: LiftR
         summary["with_gravity"] = with_gravity.summary
     runs = [res] + ([with_gravity] if with_gravity is not None else [])
     fps = res.config.sample_hz
-    videos = two_camera_videos(res.frames, fps) if res.frames else []
+    videos = run_outputs.two_camera_videos(res.frames, fps) if res.frames else []
     if with_gravity is not None and with_gravity.frames:
-        videos.append(Video("lift_with_gravity.mp4", np.stack(with_gravity.frames), fps))
+        videos.append(run_outputs.Video("lift_with_gravity.mp4", np.stack(with_gravity.frames), fps))
     wall = res.wall_time_s + (with_gravity.wall_time_s if with_gravity is not None else 0.0)
-    return write_run_files(
+    return run_outputs.write_run_files(
         out_dir,
         summary=summary,
         timeseries_csv=_timeseries_csv(res),

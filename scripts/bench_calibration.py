@@ -15,6 +15,7 @@ from softgrip_env.calibration.fit import FitConfig, fit_actuation
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.provenance import machine, provenance
 
 SWEEPS = ("free.csv", "ball_rs30.csv", "ball_rs35.csv", "ball_rs40.csv")
 
@@ -24,7 +25,12 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=Path("outputs/bench_calibration.json"))
     args = ap.parse_args()
     sweeps = [read_sweep(paths.sweeps_dir() / name) for name in SWEEPS]
-    result = {"cpu_count": os.cpu_count(), "load_average_1_5_15_before": list(os.getloadavg()), "models": {}}
+    result = {
+        **provenance(),
+        "machine": machine(),
+        "load_average_1_5_15_before": list(os.getloadavg()),
+        "models": {},
+    }
     for fm in registry.names():
         r = fit_actuation(sweeps, ActuationParams(finger_model=fm), FitConfig(finger_model=fm), progress=False)
         result["models"][fm] = {"fit_time_s": r.fit_time_s, "iterations": r.iterations, "objective": r.objective}

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import copy
 import os
-import platform
 import statistics
 import sys
 import time
@@ -144,23 +143,6 @@ def _vector(env_id: str, kwargs: dict[str, Any], n_steps: int, seed: int, worker
     return {"steps_per_s": len(actions) * workers / elapsed}
 
 
-def _machine() -> dict[str, Any]:
-    import gymnasium
-    import mujoco
-    import numpy
-
-    return {
-        "cpu_count": os.cpu_count(),
-        "affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "python": sys.version.split()[0],
-        "mujoco": mujoco.__version__,
-        "gymnasium": gymnasium.__version__,
-        "numpy": numpy.__version__,
-    }
-
-
 def _summary(values: list[float]) -> dict[str, Any]:
     return {"median": statistics.median(values), "min": min(values), "max": max(values), "all": values}
 
@@ -169,6 +151,7 @@ def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict
     """Run every case; return the JSON document."""
     os.environ.setdefault("MUJOCO_GL", "disable")  # nothing renders here
     import softgrip_env  # noqa: F401  (registers the tasks)
+    from softgrip_env.provenance import machine, provenance
 
     loads = [os.getloadavg()]
     results = []
@@ -195,7 +178,8 @@ def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict
             "target_own_share": TARGET_OWN_SHARE,
             "finger_model": "chain (default)",
         },
-        "machine": _machine(),
+        **provenance(distributions=("gymnasium", "numpy")),
+        "machine": machine(),
         "load_average_1_5_15": {"before": loads[0], "after_each_case": loads[1:]},
         "results": results,
     }

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import subprocess
 import sys
@@ -89,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_worker(args.worker, args.mesh, args.worker_load_case)))
         return 0
 
+    from softgrip_env.fem.sweep_files import FEM_DISTRIBUTIONS
     from softgrip_env.io_utils import atomic_write_json
+    from softgrip_env.provenance import machine, provenance
 
     load_before = os.getloadavg()
     runs = []
@@ -126,11 +127,9 @@ def main(argv: list[str] | None = None) -> int:
         )
     report = {
         "description": "FEM sweep benchmark (scripts/bench_fem.py)",
-        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **provenance(distributions=FEM_DISTRIBUTIONS),
         "machine": {
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-            "python": platform.python_version(),
+            **machine(),
             "load_average_before": load_before,
             "load_average_after": os.getloadavg(),
             "MKL_NUM_THREADS": os.environ.get("MKL_NUM_THREADS"),

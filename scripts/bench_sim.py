@@ -25,7 +25,7 @@ from softgrip_env.mjcf.builder import DEFAULT_TIMESTEP_S, build_model
 from softgrip_env.mjcf.control import LiftSchedule, set_chamber_pressures, set_mount_lift, warning_counts
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.queries import GripperQueries
-from softgrip_env.provenance import provenance
+from softgrip_env.provenance import machine, provenance
 
 GRASP_AND_LIFT = LiftSchedule(pressure_pa=60e3, close_s=1.0, settle_s=1.0, lift_m=0.03, lift_s=2.0, profile="linear")
 """60 kPa in 1 s, the mount up 30 mm from 2 s to 4 s."""
@@ -80,7 +80,7 @@ def main() -> int:
             samples[fm].append(args.steps / _time_steps(m, d, args.steps))
     result = {
         **provenance(),
-        "cpu_count": os.cpu_count(),
+        "machine": machine(),
         "load_average_1_5_15": list(os.getloadavg()),
         "rounds": args.rounds,
         "steps_per_round": args.steps,

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -131,20 +130,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--sample-every={args.sample_every} is invalid: valid range is integers >= 1 that divide --steps")
     if not args.render:
         os.environ.setdefault("MUJOCO_GL", "disable")
-    import mujoco
 
     import softgrip_env  # noqa: F401  (registers the tasks)
     from softgrip_env.io_utils import atomic_write_json
+    from softgrip_env.provenance import machine, provenance
 
     doc: dict[str, Any] = {
         "benchmark": "softgrip_env soak: RSS growth",
         "config": vars(args),
-        "machine": {
-            "cpu_count": os.cpu_count(),
-            "platform": platform.platform(),
-            "python": sys.version.split()[0],
-            "mujoco": mujoco.__version__,
-        },
+        **provenance(),
+        "machine": machine(),
         "rss_mb_at_start": rss_mb(),
     }
     if args.cycles:

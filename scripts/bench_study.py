@@ -13,6 +13,7 @@ from pathlib import Path
 from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.provenance import machine, provenance
 
 
 def main() -> int:
@@ -20,7 +21,7 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=Path("outputs/bench_study.json"))
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
-    result = {"cpu_count": os.cpu_count(), "load_average_1_5_15": list(os.getloadavg()), "models": {}}
+    result = {**provenance(), "machine": machine(), "load_average_1_5_15": list(os.getloadavg()), "models": {}}
     for fm in registry.names():
         walls, onsets = [], None
         for _ in range(args.repeats):

@@ -18,6 +18,7 @@ from softgrip_env.fem.sweep_files import CSV_COLUMNS
 from softgrip_env.fem.sweep_runner import run_and_write, run_pressure_sweep
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.materials import Yeoh
+from softgrip_env.provenance import RECORD_KEYS
 
 SMALL = FingerGeometry(length_m=0.02, n_ribs=2)
 MATERIAL = Yeoh.from_poisson_ratio(c10_pa=0.2e6, c20_pa=0.02e6, c30_pa=-0.8e3, poisson_ratio=0.49)
@@ -207,7 +208,7 @@ def test_sweep_files_have_the_agreed_columns_and_a_relative_path_provenance(tmp_
     assert p == [4.0, 8.0]
     assert lines[1].split(",")[1] == ""  # spacing_mm empty for free bending
     meta = json.loads(out.with_suffix(".json").read_text())
-    for key in ("config", "mesh", "solver", "timings", "versions", "git"):
+    for key in ("config", "mesh", "solver", "timings", "versions", *RECORD_KEYS, "sources_modified"):
         assert key in meta
     assert meta["mesh"]["n_dofs"] > 0 and meta["solver"]["linear"]
     text = out.with_suffix(".json").read_text()

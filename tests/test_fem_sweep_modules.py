@@ -28,12 +28,11 @@ OLD_PUBLIC_NAMES = {
     "SweepConfig": sweep_config,
     "SweepResult": sweep_result,
     "checkpoint_path_for": checkpoint,
-    "git_info": sweep_files,
-    "package_versions": sweep_files,
     "run_and_write": sweep_runner,
     "run_pressure_sweep": sweep_runner,
 }
-"""Every public name the module had (its ``__all__`` and the names other code imported from it)."""
+"""Every public name the module had (its ``__all__`` and the names other code imported from it),
+but ``git_info`` and ``package_versions``, which :mod:`softgrip_env.provenance` replaced."""
 
 
 @pytest.mark.parametrize("name", sorted(OLD_PUBLIC_NAMES))

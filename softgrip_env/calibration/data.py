@@ -12,7 +12,6 @@ naming the file, the line and the column.
 from __future__ import annotations
 
 import csv
-import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from softgrip_env import units
+from softgrip_env.provenance import file_sha256
 from softgrip_env.sweep_format import REQUIRED_COLUMNS, SWEEP_COLUMNS
 
 FEM_COLUMNS = SWEEP_COLUMNS
@@ -82,11 +82,6 @@ def _si_name(column: str) -> tuple[str, float]:
             si = {"mm": "m", "kpa": "pa", "n": "n"}[suffix]
             return column[: -len(suffix)] + si, factor
     return column, 1.0
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a file's bytes (hex)."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def read_sweep(path: str | Path) -> Sweep:

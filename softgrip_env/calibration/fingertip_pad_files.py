@@ -8,7 +8,6 @@ and never replaced; :func:`load_fitted_pad` reads a shipped one.
 from __future__ import annotations
 
 import dataclasses
-import datetime
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +30,6 @@ def fitted_document(result: PadFitResult) -> dict[str, Any]:
     return {
         "format": FILE_FORMAT,
         **provenance(),
-        "fitted_at_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "fit_duration_s": result.fit_duration_s,
         "pad": result.pad.to_dict(),
         "analytic_model": {

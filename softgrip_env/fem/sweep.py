@@ -6,6 +6,8 @@ load cases, the fingerprint), :mod:`~softgrip_env.fem.sweep_runner` (:func:`run_
 aside) and :mod:`~softgrip_env.fem.sweep_files` (the CSV and its JSON sidecar), with the result
 types in :mod:`~softgrip_env.fem.sweep_result`. Import from those; this module only names their
 public objects under the old path (the same objects, not copies) and goes in the next release.
+``git_info`` and ``package_versions`` are gone: every written file's provenance is now
+:func:`softgrip_env.provenance.provenance`.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from softgrip_env.fem.sweep_config import (
     LOAD_CASES,
     SweepConfig,
 )
-from softgrip_env.fem.sweep_files import CSV_COLUMNS, FORMAT_VERSION, git_info, package_versions
+from softgrip_env.fem.sweep_files import CSV_COLUMNS, FORMAT_VERSION
 from softgrip_env.fem.sweep_result import StepRecord, SweepResult
 from softgrip_env.fem.sweep_runner import run_and_write, run_pressure_sweep
 
@@ -40,8 +42,6 @@ __all__ = [
     "SweepConfig",
     "SweepResult",
     "checkpoint_path_for",
-    "git_info",
-    "package_versions",
     "run_and_write",
     "run_pressure_sweep",
 ]

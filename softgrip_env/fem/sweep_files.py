@@ -4,25 +4,23 @@ Sweep CSV (the format agreed with the calibration code, documented in calibratio
 one row per converged pressure, ascending; lengths in mm, stresses in kPa, forces in N: the
 columns of :data:`softgrip_env.sweep_format.SWEEP_COLUMNS` first, then the extras of
 :data:`CSV_COLUMNS` (each described in the sidecar's ``columns``). The JSON sidecar (same name,
-``.json``) holds the provenance: configuration, geometry, material, mesh and dof counts, solver,
-timings, package versions and the git commit.
+``.json``) holds the configuration, geometry, material, mesh and dof counts, solver, timings and
+the provenance record of :mod:`softgrip_env.provenance` (versions, with the numerical stack's
+under ``versions``, the commit and whether the FEM's sources had uncommitted changes, the time).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
-import platform
-import subprocess
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from softgrip_env import units
-from softgrip_env._version import __version__
 from softgrip_env.io_utils import atomic_write_json, atomic_write_text
+from softgrip_env.provenance import SourceState, provenance, source_state
 from softgrip_env.sweep_format import SWEEP_COLUMNS
 
 if TYPE_CHECKING:
@@ -30,11 +28,12 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CSV_COLUMNS",
+    "FEM_DISTRIBUTIONS",
+    "FEM_SOURCES",
     "FORMAT_VERSION",
     "csv_rows",
     "csv_text",
-    "git_info",
-    "package_versions",
+    "fem_source_state",
     "sidecar_document",
     "write_sweep_files",
 ]
@@ -60,8 +59,11 @@ CSV_COLUMNS = SWEEP_COLUMNS + (
 )
 """Sweep CSV header: the agreed columns first, extras after."""
 
-FORMAT_VERSION = "softgrip-fem-sweep/1"
-"""Identifier of the CSV + JSON format, stored in the sidecar."""
+FORMAT_VERSION = "softgrip-fem-sweep/2"
+"""Identifier of the CSV + JSON format, stored in the sidecar. ``/2``: the sidecar's provenance is
+the package's one record (:mod:`softgrip_env.provenance`) at its top level, where ``/1`` had
+``versions`` (Python and this package among the libraries), ``git`` and ``created_utc``; the CSV
+is the same. :func:`~softgrip_env.provenance.read_provenance` reads both."""
 
 
 def csv_rows(result: SweepResult) -> list[dict]:
@@ -162,9 +164,9 @@ def sidecar_document(result: SweepResult) -> dict:
                 for st in result.steps
             ],
         },
-        "versions": package_versions(),
-        "git": result.git if result.git is not None else git_info(),
-        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **provenance(
+            source=fem_source_state() if result.source is None else result.source, distributions=FEM_DISTRIBUTIONS
+        ),
         "columns": {c: _COLUMN_DOC[c] for c in CSV_COLUMNS},
     }
 
@@ -226,51 +228,21 @@ def _fmt(v: float) -> str:
     return f"{v:.7g}"
 
 
-def package_versions() -> dict:
-    """Versions of Python and the numerical packages in use."""
-    from importlib import metadata
+FEM_DISTRIBUTIONS = ("numpy", "scipy", "scikit-fem", "meshio", "pypardiso", "mkl")
+"""The numerical stack whose versions a sweep's sidecar records (under ``versions``)."""
 
-    out = {"python": platform.python_version(), "softgrip_env": __version__}
-    for dist in ("numpy", "scipy", "scikit-fem", "meshio", "pypardiso", "mkl"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
-
-
-_RESULT_SOURCES = ("softgrip_env/fem", "softgrip_env/materials.py", "softgrip_env/geometry", "softgrip_env/units.py")
+FEM_SOURCES = ("softgrip_env/fem", "softgrip_env/materials.py", "softgrip_env/geometry", "softgrip_env/units.py")
 """The source paths that determine a sweep's numbers (checked for uncommitted changes)."""
 
 
-_SOURCE: dict | None = None
+_SOURCE: SourceState | None = None
 
 
-def source_at_first_run() -> dict:
-    """:func:`git_info` at this process's first sweep, close to when the FEM code was imported: the
-    code that runs, even if the source tree changes while a long series of sweeps goes on."""
+def fem_source_state() -> SourceState:
+    """The source tree at this process's first sweep (:func:`~softgrip_env.provenance.source_state`
+    of :data:`FEM_SOURCES`), close to when the FEM code was imported: the code that runs, even if
+    the source tree changes while a long series of sweeps goes on."""
     global _SOURCE
     if _SOURCE is None:
-        _SOURCE = git_info()
-    return dict(_SOURCE)
-
-
-def git_info() -> dict:
-    """Commit of the source tree this package runs from, if it is a git checkout, and whether the
-    sources that determine the FEM results (:data:`_RESULT_SOURCES`) differ from it."""
-    root = Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--", *_RESULT_SOURCES],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
-        return {"commit": commit, "fem_sources_modified": bool(dirty)}
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": None, "fem_sources_modified": None}
+        _SOURCE = source_state(FEM_SOURCES)
+    return _SOURCE

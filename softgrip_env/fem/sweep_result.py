@@ -16,6 +16,7 @@ import numpy as np
 from softgrip_env.fem import sweep_files
 from softgrip_env.fem.outputs import StepOutputs
 from softgrip_env.fem.sweep_config import SweepConfig
+from softgrip_env.provenance import SourceState
 
 __all__ = ["StepRecord", "SweepResult"]
 
@@ -58,7 +59,7 @@ class SweepResult:
         final_u_nodes: nodal displacements at the last pressure (n_nodes, 3) (m).
         final_vm_nodes_pa: nodal von Mises stress at the last pressure (n_nodes,) (Pa).
         final_evaluation: the converged evaluation at the last pressure (contacts included).
-        git: the source commit and whether the FEM sources had uncommitted changes, taken when
+        source: the source commit and whether the FEM sources had uncommitted changes, taken when
             the run started (the code that produced the numbers), or None.
     """
 
@@ -76,7 +77,7 @@ class SweepResult:
     final_u_nodes: np.ndarray | None = None
     final_vm_nodes_pa: np.ndarray | None = None
     final_evaluation: object = None
-    git: dict | None = None
+    source: SourceState | None = None
 
     def csv_rows(self) -> list[dict]:
         """The CSV rows as dictionaries (edge units: mm, kPa, N); see :func:`sweep_files.csv_rows`."""

@@ -24,7 +24,7 @@ from softgrip_env import units
 from softgrip_env.fem.checkpoint import checkpoint_path_for, load_checkpoint, save_checkpoint
 from softgrip_env.fem.solver import NonConvergenceError
 from softgrip_env.fem.sweep_config import SweepConfig
-from softgrip_env.fem.sweep_files import source_at_first_run
+from softgrip_env.fem.sweep_files import fem_source_state
 from softgrip_env.fem.sweep_result import StepRecord, SweepResult
 
 __all__ = ["NonConvergenceError", "run_and_write", "run_pressure_sweep"]
@@ -62,7 +62,7 @@ def run_pressure_sweep(
     from softgrip_env.fem.solver import NewtonSolver
 
     t_start = time.perf_counter()
-    source = source_at_first_run()
+    source = fem_source_state()
     mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
     law = config.contact_law()
     model = FingerModel(
@@ -182,7 +182,7 @@ def run_pressure_sweep(
         final_u_nodes=final_u,
         final_vm_nodes_pa=final_vm,
         final_evaluation=final_ev,
-        git=source,
+        source=source,
     )
 
 

@@ -27,9 +27,10 @@ from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.pipeline.runner import BLOCKED, CURRENT, MISSING, NEEDS_CHANGE, STALE, Item, Tree
 from softgrip_env.pipeline.sweeps import SweepsStage, sweep_path
+from softgrip_env.provenance import RECORD_KEYS
 
-VOLATILE_KEYS = ("package_version", "python_version", "mujoco_version", "git_commit")
-"""Top-level provenance keys of a fitted file that say where it was made, not what it holds."""
+VOLATILE_KEYS = RECORD_KEYS
+"""Top-level provenance keys of a fitted file that say where and when it was made, not what it holds."""
 
 VOLATILE_FIT_KEYS = ("fit_time_s",)
 """Keys of ``fit`` that are measurements of the run (wall time), not results."""

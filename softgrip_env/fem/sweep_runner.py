@@ -22,10 +22,15 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.fem.checkpoint import checkpoint_path_for, load_checkpoint, save_checkpoint
-from softgrip_env.fem.solver import NonConvergenceError
+from softgrip_env.fem.linear_solvers import make_linear_solver
+from softgrip_env.fem.mesh import MESH_LEVELS, build_finger_mesh
+from softgrip_env.fem.model import FingerModel
+from softgrip_env.fem.outputs import gauss_cauchy_stress_pa, nodal_cauchy_stress_pa, step_outputs
+from softgrip_env.fem.solver import NewtonSolver, NonConvergenceError
 from softgrip_env.fem.sweep_config import SweepConfig
 from softgrip_env.fem.sweep_files import fem_source_state
 from softgrip_env.fem.sweep_result import StepRecord, SweepResult
+from softgrip_env.materials import von_mises_pa
 
 __all__ = ["NonConvergenceError", "run_and_write", "run_pressure_sweep"]
 
@@ -53,13 +58,9 @@ def run_pressure_sweep(
         NonConvergenceError: Newton failed at the smallest increment; the message names the last
             converged pressure. The checkpoint (if any) keeps the progress made.
     """
+    # tqdm.auto probes for a notebook front end (IPython) when imported: done when a sweep runs,
+    # not when the FEM package is imported
     from tqdm.auto import tqdm
-
-    from softgrip_env.fem.linear_solvers import make_linear_solver
-    from softgrip_env.fem.mesh import MESH_LEVELS, build_finger_mesh
-    from softgrip_env.fem.model import FingerModel
-    from softgrip_env.fem.outputs import step_outputs
-    from softgrip_env.fem.solver import NewtonSolver
 
     t_start = time.perf_counter()
     source = fem_source_state()
@@ -146,9 +147,6 @@ def run_pressure_sweep(
         bar.close()
         linear.release()
     if final_u is not None:
-        from softgrip_env.fem.outputs import gauss_cauchy_stress_pa, nodal_cauchy_stress_pa
-        from softgrip_env.materials import von_mises_pa
-
         sigma = gauss_cauchy_stress_pa(mesh, config.material, model.kernel, final_u)
         final_vm = von_mises_pa(nodal_cauchy_stress_pa(mesh, sigma))
     level = MESH_LEVELS[config.mesh]

@@ -76,12 +76,14 @@ class SourceState:
 
     Attributes:
         commit: ``git rev-parse HEAD`` of the tree the package runs from, or None outside a checkout.
-        modified: whether the paths it was asked about have uncommitted changes; None when no
-            paths were asked about or outside a checkout.
+        modified: whether :attr:`paths` have uncommitted changes; None when no paths were asked
+            about or outside a checkout.
+        paths: the paths checked for changes, relative to the tree's root (none: not checked).
     """
 
     commit: str | None
     modified: bool | None = None
+    paths: tuple[str, ...] = ()
 
 
 def source_state(paths: Iterable[str] = ()) -> SourceState:
@@ -104,8 +106,8 @@ def source_state(paths: Iterable[str] = ()) -> SourceState:
             check=True,
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
-        return SourceState(None)
-    return SourceState(commit or None, bool(dirty))
+        return SourceState(None, None, paths)
+    return SourceState(commit or None, bool(dirty), paths)
 
 
 def source_commit() -> str | None:
@@ -137,7 +139,7 @@ def provenance(*, source: SourceState | None = None, distributions: Iterable[str
     Args:
         source: the source tree's state to record (e.g. taken when a long run started, so that
             the record names the code that ran); None takes it now, without checking for changes.
-            With :attr:`SourceState.modified` set, the record gets ``sources_modified``.
+            One taken with paths gives the record ``sources_modified`` (None outside a checkout).
         distributions: further distributions whose versions go under ``versions`` (none: no
             ``versions`` key).
         **extra: more top-level keys.
@@ -153,7 +155,7 @@ def provenance(*, source: SourceState | None = None, distributions: Iterable[str
         "git_commit": state.commit,
         "created_utc": utc_timestamp(),
     }
-    if state.modified is not None:
+    if state.paths:
         record["sources_modified"] = state.modified
     names = tuple(distributions)
     if names:

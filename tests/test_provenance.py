@@ -76,11 +76,13 @@ def test_the_record_is_stamped_now_in_utc_to_the_second():
 def test_the_sweep_sidecar_records_the_source_state_of_the_run_and_the_fem_stack():
     """A sweep's sidecar names the commit and the source-change flag taken when its run started
     (not when the file is written) and the numerical libraries' versions."""
-    doc = sidecar_document(_empty_sweep_result(SourceState("0" * 40, True)))
+    doc = sidecar_document(_empty_sweep_result(SourceState("0" * 40, True, ("softgrip_env/fem",))))
     assert doc["format"] == FORMAT_VERSION
     assert doc["git_commit"] == "0" * 40 and doc["sources_modified"] is True
     assert tuple(doc["versions"]) == FEM_DISTRIBUTIONS
     assert doc["versions"]["numpy"]  # installed wherever the FEM runs
+    outside_a_checkout = sidecar_document(_empty_sweep_result(SourceState(None, None, ("softgrip_env/fem",))))
+    assert outside_a_checkout["git_commit"] is None and outside_a_checkout["sources_modified"] is None
 
 
 def test_extra_keys_may_add_to_the_record_but_not_replace_it():

@@ -12,14 +12,16 @@ import gymnasium
 
 NAMESPACE = "SoftGrip"
 
-# id, entry point, max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s), kwargs.
+# id, entry point, batched vector entry point (gym.make_vec(..., vectorization_mode="vector_entry_point"),
+# softgrip_env/envs/vector.py), max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s), kwargs.
 # The kwargs are empty: each task's defaults live in its class, and the actuation defaults to
 # the finger model's default fitted file (its default_fitted_file in softgrip_env/mjcf/finger_models/;
 # a new default file is a new task version).
-_TASKS: tuple[tuple[str, str, int, dict[str, Any]], ...] = (
-    ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", 200, {}),
-    ("LiftingBall-v0", "softgrip_env.envs.lifting_ball:LiftingBallEnv", 400, {}),
-    ("Grasp-v0", "softgrip_env.envs.grasp:GraspEnv", 400, {}),
+_VECTOR = "softgrip_env.envs.vector"
+_TASKS: tuple[tuple[str, str, str, int, dict[str, Any]], ...] = (
+    ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", f"{_VECTOR}:StaticBallVectorEnv", 200, {}),
+    ("LiftingBall-v0", "softgrip_env.envs.lifting_ball:LiftingBallEnv", f"{_VECTOR}:LiftingBallVectorEnv", 400, {}),
+    ("Grasp-v0", "softgrip_env.envs.grasp:GraspEnv", f"{_VECTOR}:GraspVectorEnv", 400, {}),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
@@ -27,9 +29,15 @@ ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
 
 def register_all() -> None:
     """Register the tasks with Gymnasium (idempotent)."""
-    for (_name, entry_point, steps, kwargs), env_id in zip(_TASKS, ENV_IDS, strict=True):
+    for (_name, entry_point, vector_entry_point, steps, kwargs), env_id in zip(_TASKS, ENV_IDS, strict=True):
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps, kwargs=dict(kwargs))
+            gymnasium.register(
+                id=env_id,
+                entry_point=entry_point,
+                vector_entry_point=vector_entry_point,
+                max_episode_steps=steps,
+                kwargs=dict(kwargs),
+            )
 
 
 register_all()

@@ -1,0 +1,689 @@
+"""Native batched vector envs of the SoftGrip tasks: N worlds stepped together in one ``mujoco.batch.Batch``.
+
+``gym.make_vec("SoftGrip/<Task>-v0", num_envs=N, vectorization_mode="vector_entry_point")`` makes
+one of these (the registered ids carry them as ``vector_entry_point``). The N worlds run on
+MuJoCo's batch API (``mujoco.batch``: one state row per world, stepped on ``n_threads`` native
+threads with the GIL released), and the observations, rewards, terminations and infos are numpy
+operations over all worlds at once. Given the same seeds and actions, world ``i`` follows exactly
+the trajectory of a single env ``gym.make(id)`` reset with seed ``seed + i`` inside a
+``SyncVectorEnv`` (the same observations, rewards, flags and infos, to the last bit;
+``tests/test_envs_vector.py``).
+
+What is batched, and what is not
+--------------------------------
+* **Physics**: every step of every world goes through the batch. Each control step is two batch
+  calls, ``n_substeps - 1`` substeps and then the last one, so that the observation is of the
+  same instant as the single env's (the start of the last substep: the state rows between the two
+  calls give ``act``, ``qvel`` and ``qpos``; the outputs ``sensordata``, ``xpos``, ``geom_xpos`` and
+  ``geom_xmat`` after the second call are of the start of the last substep, as after ``mj_step``).
+  The batch API loads each row into an ``MjData`` with ``mj_setState`` (``mjSTATE_INTEGRATION``, warm
+  start included) and steps it with ``mj_step``, so its results are those of a loop of ``mj_step``
+  over one ``MjData`` per world, at any thread count.
+* **Step logic** (actions to controls, the mount's speed command, observation, reward terms,
+  success counter, termination, divergence, time limit, info): array operations over the worlds,
+  written in the same floating-point order as the single task's Python arithmetic (which is what
+  makes them identical to the last bit; sums of a few values are added left to right, not with
+  numpy's pairwise sum).
+* **Resets** run the single task's own ``reset`` on that world's task object (one per world, deep
+  copies of one constructed task, so construction costs one compile), which draws from that
+  world's RNG exactly as the single env does, and its resulting integration state is written into
+  the world's batch row. A reset is once per episode (200-400 steps), so this per-world Python is
+  a small share; it keeps the reset distribution, including Grasp's, in one place.
+* **Grasp** draws a new object (and, if enabled, new finger factors) at every reset, which edits
+  that world's ``MjModel`` in place (geom type and size, mass, friction, gains; ``mj_setConst``)
+  and runs the graspable-range probe simulations on that world's own scratch ``MjData``. Each world
+  therefore has its own model (``Batch.set_models``, set again after each reset that edited one):
+  all of them share one compiled layout, so one batch steps all worlds whatever their objects.
+  StaticBall and LiftingBall never edit their model and run every world on the batch's one model.
+
+Not supported here (a clear ``ValueError``): rendering (``render_mode`` must be None; render a
+single env), and StaticBall's ``deformation_info`` (a per-world surface measure of 1800 points, more
+than the physics). The unstable-world ``info`` has no ``mujoco_warnings`` dict (the flag
+``sim_unstable`` is there).
+
+Autoreset follows Gymnasium 1.x ``AutoresetMode.NEXT_STEP`` (``metadata["autoreset_mode"]``): the
+step after a world's episode ended resets that world, ignores its action and returns its reset
+observation with reward 0, ``terminated = truncated = False``. ``max_episode_steps`` (from the
+registered spec through ``make_vec``) truncates as Gymnasium's ``TimeLimit`` does.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+from gymnasium import error as gym_error
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from mujoco import batch
+
+from softgrip_env.checks import is_integer
+from softgrip_env.envs import lifting_ball
+from softgrip_env.envs.base import CONTACT_SLOTS, SoftGripEnv
+from softgrip_env.envs.grasp import GraspEnv
+from softgrip_env.envs.lifting_ball import LiftingBallEnv
+from softgrip_env.envs.static_ball import StaticBallEnv
+
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+"""What a batch row holds: the integration state (``mjb_nstate``)."""
+
+MAX_NUM_ENVS = 65536
+"""Largest ``num_envs`` (dimensionless count): far beyond what one machine's memory steps usefully."""
+MAX_THREADS = 1024
+"""Largest ``n_threads`` (dimensionless count)."""
+
+
+def _check_count(label: str, value: Any, top: int) -> int:
+    if isinstance(value, bool) or not is_integer(value):
+        raise TypeError(f"{label}={value!r} must be an integer in 1..{top} (count)")
+    if not 1 <= value <= top:
+        raise ValueError(f"{label}={value!r} is invalid: valid range is integers 1..{top} (count)")
+    return int(value)
+
+
+def _row_sum(columns: np.ndarray) -> np.ndarray:
+    """Sum over the last axis added left to right from 0.0, as Python's ``sum`` adds a few values
+    (numpy's pairwise sum may round differently)."""
+    out = columns[..., 0] + 0.0
+    for k in range(1, columns.shape[-1]):
+        out = out + columns[..., k]
+    return out
+
+
+class SoftGripVectorEnv(VectorEnv):
+    """N worlds of one SoftGrip task in one ``mujoco.batch.Batch`` (module docstring).
+
+    Subclasses set ``TASK`` (the single task class) and give each of its reward terms an array
+    method ``_vreward_<term>()`` or ``_vcost_<term>()`` (unweighted, one value per world).
+
+    Args:
+        num_envs: number of worlds (dimensionless count, >= 1).
+        n_threads: native threads of the batch (dimensionless count, >= 1); the results do not depend
+            on it.
+        max_episode_steps: truncate each world's episode after this many steps (count, >= 1), as
+            Gymnasium's ``TimeLimit``; ``make_vec`` passes the registered value; None: no limit.
+        **kwargs: the task's keyword arguments (those of ``gym.make(id, ...)``).
+
+    Raises:
+        TypeError: a count that is not an integer, or an unknown task argument.
+        ValueError: a count outside its range, a ``render_mode``, or a task argument outside its range.
+    """
+
+    TASK: ClassVar[type[SoftGripEnv]] = SoftGripEnv
+    PER_WORLD_MODELS: ClassVar[bool] = False
+    """Whether a reset edits the world's model (each world then runs on its own ``MjModel``)."""
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        n_threads: int = 1,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        self.num_envs = _check_count("num_envs", num_envs, MAX_NUM_ENVS)
+        self.n_threads = _check_count("n_threads", n_threads, MAX_THREADS)
+        self.max_episode_steps = (
+            None if max_episode_steps is None else _check_count("max_episode_steps", max_episode_steps, 2**31 - 1)
+        )
+        if kwargs.get("render_mode") is not None:
+            raise ValueError(
+                f"render_mode={kwargs['render_mode']!r} is invalid for the batched vector env: valid value is None "
+                f"(render a single env, gym.make(id, render_mode=...))"
+            )
+        self._check_task_kwargs(kwargs)
+        prototype = self.TASK(**kwargs)
+        # deep copies of one constructed task: a world's task is a function of the arguments only (its
+        # construction draws nothing), and a copy continues exactly like the original (test_envs_copies)
+        self.worlds: list[SoftGripEnv] = [prototype] + [copy.deepcopy(prototype) for _ in range(self.num_envs - 1)]
+        self.task_kwargs = dict(kwargs)
+        self.render_mode = None
+        self.metadata = {**type(self).metadata, "render_fps": prototype.metadata["render_fps"]}
+        self.single_action_space = prototype.action_space
+        self.single_observation_space = prototype.observation_space
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.observation_structure = dict(prototype.observation_structure)
+        self.action_structure = dict(prototype.action_structure)
+        self.reward_weights = dict(prototype.reward_weights)
+        self.ctrl_dt_s, self.n_substeps = prototype.ctrl_dt_s, prototype.n_substeps
+
+        self._batch = batch.Batch(prototype.model, nsim=self.num_envs, nthread=self.n_threads)
+        if self.PER_WORLD_MODELS:
+            self._batch.set_models([w.model for w in self.worlds])
+        self._init_layout(prototype)
+        self._terms = self._resolve_terms(prototype)
+        n, nf = self.num_envs, self.n_fingers
+        self._p_cmd_pa = np.zeros((n, nf))
+        self._p_pa = np.zeros((n, nf))
+        self._forces_n = np.zeros((n, nf))
+        self._obs = np.zeros((n, self._obs_low.size))
+        self._obs_new = np.zeros_like(self._obs)  # the observation being built in a step (all worlds)
+        self._last_obs = np.zeros_like(self._obs)
+        self._last_info: dict[str, Any] = {}
+        self._elapsed = np.zeros(n, dtype=np.int64)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._needs_reset = True
+        self._init_task_arrays()
+
+    # ------------------------------------------------------------------ construction
+    def _check_task_kwargs(self, kwargs: dict[str, Any]) -> None:
+        """Hook: refuse task arguments the batched env does not support."""
+
+    def _init_layout(self, p: SoftGripEnv) -> None:
+        """Ids, addresses and the batch's bound arrays, from the prototype task (the single env's own)."""
+        b = self._batch
+        self.n_fingers = p.n_fingers
+        self.max_pressure_pa = p.max_pressure_pa
+        self._has_lift = p.HAS_LIFT
+        self._n_p = p._n_pressure_actions
+        self._half_max_pressure_pa = p._half_max_pressure_pa
+        self._inv_max_pressure = p._inv_max_pressure
+        self._p_ids = np.asarray(p._p_ids)
+        self._p_act_adr = np.asarray(p._p_act_adr)
+        self._obj_dof = p._obj_dof
+        self._obs_low, self._obs_high = p._obs_low.copy(), p._obs_high.copy()
+        self._fatal = np.arange(p._fatal_warnings.start, p._fatal_warnings.stop)
+        self._force_slice = p._force_slice
+        self._kinematics_slice = p._kinematics_slice
+        self._obs_kinematics_slice = p._obs_kinematics_slice
+        offsets, start = {}, 0
+        for name, size in p.observation_structure.items():
+            offsets[name] = slice(start, start + size)
+            start += size
+        self._obs_parts = offsets
+        self._ctrl, self._qpos, self._qvel, self._act = b.bind("ctrl"), b.bind("qpos"), b.bind("qvel"), b.bind("act")
+        self._sensordata = b.bind("sensordata")
+        if self._has_lift:
+            self._lift_id = p._lift_id
+            self._slide_qpos, self._slide_dof = p._slide_qpos, p._slide_dof
+            self._lift_range_m = p._lift_range_m
+
+    def _init_task_arrays(self) -> None:
+        """Hook: the task's per-world arrays (the single task's episode variables, one per world)."""
+
+    def _resolve_terms(self, p: SoftGripEnv) -> list[tuple[str, float, Callable[[], np.ndarray]]]:
+        """``(info key, sign x weight, array method)`` of every reward term, in the single task's order."""
+        terms = []
+        for key, weight, sign, _fn in p._terms:
+            term = key.removeprefix("reward_")
+            method = getattr(self, ("_vreward_" if sign > 0 else "_vcost_") + term, None)
+            if method is None:
+                raise TypeError(f"{type(self).__name__} has no array method for the reward term {term!r}")
+            terms.append((key, sign * weight, method))
+        return terms
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the worlds (all, or those of ``options["reset_mask"]``).
+
+        Args:
+            seed: an int (world ``i`` gets ``seed + i``, as ``SyncVectorEnv`` does), one seed per world,
+                or None.
+            options: passed to each world's task reset; ``"reset_mask"`` (bool, (num_envs,)) picks the worlds.
+
+        Returns:
+            ``(observations, infos)``, the infos as Gymnasium's vector envs give them (arrays and ``_key`` masks).
+        """
+        n = self.num_envs
+        super().reset(seed=seed if isinstance(seed, int | np.integer) and not isinstance(seed, bool) else None)
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed has {len(seeds)} values: expected one per world ({n})")
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            ids = np.arange(n)
+        else:
+            mask = np.asarray(mask)
+            if mask.dtype != np.bool_ or mask.shape != (n,):
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},), got {mask!r}")
+            if self._needs_reset and not mask.all():
+                raise ValueError("options['reset_mask'] must select every world at the first reset")
+            ids = np.flatnonzero(mask)
+            if ids.size == 0:
+                raise ValueError("options['reset_mask'] must select at least one world")
+        infos = self._reset_worlds(ids, [seeds[i] for i in ids], options)
+        self._needs_reset = False
+        self._autoreset[ids] = False
+        return self._obs_out(), infos
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every world one control period (a world whose episode ended at the last step is reset instead).
+
+        Args:
+            actions: (num_envs, action size) normalised commands in [-1, 1] (dimensionless); clipped.
+
+        Returns:
+            ``(observations, rewards, terminations, truncations, infos)``, each of the worlds' instant at the
+            start of the last physics substep.
+
+        Raises:
+            gymnasium.error.ResetNeeded: ``step`` before the first ``reset``.
+            ValueError: actions of the wrong shape, or with NaN or infinity.
+        """
+        if self._needs_reset:
+            raise gym_error.ResetNeeded("Cannot call step() before reset()")
+        a = self._check_actions(actions)
+        resetting = self._autoreset.copy()
+        n_reset = int(resetting.sum())
+        stepping = ~resetting
+        reset_infos: dict[str, Any] = {}
+        if n_reset:
+            # the reset worlds first: their rows are loaded before the others step, and they do not step
+            reset_infos = self._reset_worlds(np.flatnonzero(resetting), [None] * n_reset, {})
+        n = self.num_envs
+        rewards = np.zeros(n)
+        terminated = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
+        if n_reset == n:
+            self._autoreset[:] = False
+            return self._obs_out(), rewards, terminated, truncated, reset_infos
+        ids = None if n_reset == 0 else stepping
+        prev_obs, prev_info = self._last_obs.copy(), self._last_info
+        self._apply_actions(a, stepping)
+        failed = self._physics(ids)
+        obs, info, reward, term, diverged = self._after_step(stepping, failed)
+        rewards[stepping] = reward[stepping]
+        terminated[stepping] = term[stepping]
+        self._elapsed[stepping] += 1
+        limit = np.zeros(n, dtype=bool) if self.max_episode_steps is None else self._elapsed >= self.max_episode_steps
+        truncated[stepping] = (diverged | limit)[stepping]
+        if diverged.any():  # as the single env: the last finite observation and info, zero reward
+            obs[diverged] = prev_obs[diverged]
+            for key, value in info.items():
+                if key in prev_info and key != "sim_unstable":
+                    value[diverged] = prev_info[key][diverged]
+            for key, *_ in self._terms:
+                info[key][diverged] = 0.0
+            rewards[diverged] = 0.0
+            terminated[diverged] = False
+        self._obs[stepping] = obs[stepping]
+        self._last_obs[stepping] = obs[stepping]
+        infos = self._vector_info(info, stepping)
+        if n_reset:
+            self._merge_reset_infos(infos, reset_infos, resetting)
+        self._remember_info(info, np.flatnonzero(stepping))
+        self._autoreset = terminated | truncated
+        return self._obs_out(), rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Release the worlds' tasks and the batch."""
+        for w in self.worlds:
+            w.close()
+        self.worlds = []
+
+    # ------------------------------------------------------------------ resets
+    def _reset_worlds(self, ids: np.ndarray, seeds: list[int | None], options: dict[str, Any]) -> dict[str, Any]:
+        """Run each world's task reset and load its state into the batch row (module docstring)."""
+        b = self._batch
+        infos: dict[str, Any] = {}
+        for i, s in zip(ids.tolist(), seeds, strict=True):
+            w = self.worlds[i]
+            obs, info = w.reset(seed=s, options=options or None)
+            mujoco.mj_getState(w.model, w.data, b.state[i], _STATE_SPEC)
+            b.warning[i, :, 0] = w.data.warning.lastinfo
+            b.warning[i, :, 1] = w.data.warning.number
+            self._obs[i] = obs
+            self._last_obs[i] = obs
+            self._elapsed[i] = 0
+            self._reset_world_arrays(i, w)
+            self._add_info(infos, info, i)
+        self._remember_info(infos, ids)
+        if self.PER_WORLD_MODELS:
+            b.set_models([w.model for w in self.worlds])  # the resets edited them: set them again
+        return infos
+
+    def _remember_info(self, infos: Mapping[str, Any], rows: np.ndarray) -> None:
+        """Keep the rows ``rows`` of ``infos`` as those worlds' last info (what a diverged step repeats)."""
+        for key, value in infos.items():
+            if key.startswith("_"):
+                continue
+            last = self._last_info.get(key)
+            if last is None:
+                last = self._last_info[key] = np.zeros_like(value)
+            last[rows] = value[rows]
+
+    def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
+        """Hook: world ``i``'s per-world arrays from its task just reset (extend with super)."""
+        self._p_cmd_pa[i] = w._p_cmd_pa
+        self._p_pa[i] = w._p_pa
+        self._forces_n[i] = w._forces_n
+
+    def _merge_reset_infos(self, infos: dict[str, Any], reset_infos: dict[str, Any], resetting: np.ndarray) -> None:
+        """Write the reset worlds' infos into the step's (their masks true only where they have the key)."""
+        for key, value in reset_infos.items():
+            if key.startswith("_"):
+                continue
+            if key not in infos:
+                infos[key] = value
+                infos[f"_{key}"] = reset_infos[f"_{key}"].copy()
+                continue
+            infos[key][resetting] = value[resetting]
+        for key in [k for k in infos if not k.startswith("_")]:
+            mask = infos[f"_{key}"]
+            mask[resetting] = key in reset_infos
+            if key not in reset_infos:
+                infos[key][resetting] = np.zeros_like(infos[key][resetting])
+
+    # ------------------------------------------------------------------ a step
+    def _check_actions(self, actions: Any) -> np.ndarray:
+        shape = self.action_space.shape
+        if getattr(actions, "dtype", None) == np.bool_:
+            raise ValueError(f"actions hold booleans: expected numbers in [-1, 1], shape {shape}")
+        try:
+            a = np.asarray(actions, dtype=np.float64)  # a float32 action converts exactly, as the single env's
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"actions are not numeric: expected shape {shape}") from exc
+        if a.shape != shape:
+            raise ValueError(f"actions have shape {a.shape}: expected {shape} (num_envs, {self.action_structure})")
+        if not np.isfinite(a).all():
+            raise ValueError("actions contain NaN or infinity: valid range is [-1, 1]")
+        return np.minimum(np.maximum(a, -1.0), 1.0)
+
+    def _apply_actions(self, a: np.ndarray, stepping: np.ndarray) -> None:
+        n_p = self._n_p
+        commands = (a[:, :n_p] + 1.0) * self._half_max_pressure_pa
+        p_cmd = commands if n_p == self.n_fingers else np.repeat(commands, self.n_fingers, axis=1)
+        self._p_cmd_pa[stepping] = p_cmd[stepping]
+        ctrl = self._ctrl
+        ctrl[:, self._p_ids] = self._p_cmd_pa
+        if self._has_lift:
+            self._apply_lift(a[:, n_p], stepping)
+
+    def _apply_lift(self, a_lift: np.ndarray, stepping: np.ndarray) -> None:
+        """Hook: the mount's speed command."""
+
+    def _physics(self, ids: np.ndarray | None) -> np.ndarray:
+        """Run the control step's substeps on ``ids`` (None: all); read the state the last substep starts
+        from; return a mask of the worlds in which MuJoCo raised an error."""
+        b = self._batch
+        failed = np.zeros(self.num_envs, dtype=bool)
+        if self.n_substeps > 1:
+            failed |= self._batch_call(b.step, ids, self.n_substeps - 1)
+        self._read_state()
+        failed |= self._batch_call(b.step, ids, 1)
+        return failed
+
+    def _batch_call(self, fn: Callable[..., None], ids: np.ndarray | None, nstep: int) -> np.ndarray:
+        failed = np.zeros(self.num_envs, dtype=bool)
+        try:
+            fn(ids, nstep)
+        except batch.SimulationError as exc:  # those worlds kept their state; they count as diverged
+            failed[list(getattr(exc, "ids", []))] = True
+        return failed
+
+    def _read_state(self) -> None:
+        """The observed parts of ``act``, ``qvel`` and ``qpos`` at the start of the last substep."""
+        obs, parts = self._obs_new, self._obs_parts
+        self._p_pa_new = self._act[:, self._p_act_adr]
+        obs[:, parts["chamber_pressure_fraction"]] = self._p_pa_new * self._inv_max_pressure
+        vel = obs[:, parts["object_vel_m_s"]]
+        dof = self._obj_dof
+        if dof >= 0:
+            vel[:] = self._qvel[:, dof : dof + 3]
+        if self._has_lift:
+            vel[:, 2] = vel[:, 2] - self._qvel[:, self._slide_dof]
+            obs[:, parts["mount_height_m"].start] = self._qpos[:, self._slide_qpos]
+        obs[:, parts["object_vel_m_s"]] = vel
+
+    def _after_step(
+        self, stepping: np.ndarray, failed: np.ndarray
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+        """Observation, info, reward, termination and divergence of every world (rows of resetting worlds
+        are computed and then left out by the caller)."""
+        obs = self._obs_new
+        sensors = self._sensordata
+        obs[:, self._obs_kinematics_slice] = sensors[:, self._kinematics_slice]
+        normal = sensors[:, self._force_slice].reshape(self.num_envs, self.n_fingers, CONTACT_SLOTS, 3)[..., 0]
+        forces = _row_sum(normal)
+        obs[:, self._obs_parts["contact_force_n"]] = forces
+        self._forces_step = forces
+        self._after_physics()
+        warned = (self._batch.warning[:, self._fatal, 1] > 0).any(axis=1)
+        nonfinite = ~np.isfinite(obs.sum(axis=1))  # before clipping: NaN or inf anywhere
+        diverged = (warned | nonfinite | failed) & stepping
+        finished = np.minimum(np.maximum(obs, self._obs_low), self._obs_high)
+        self._p_pa[stepping] = self._p_pa_new[stepping]
+        self._forces_n[stepping] = forces[stepping]
+        self._commit_task(stepping & ~diverged)
+        info = self._step_info()
+        reward = np.zeros(self.num_envs)
+        for key, factor, method in self._terms:
+            value = factor * method()
+            info[key] = value
+            reward = reward + value
+        term = self._terminated()
+        return finished, info, reward, term, diverged
+
+    def _after_physics(self) -> None:
+        """Hook: the task's per-step quantities from the outputs (into ``*_new`` arrays, committed later)."""
+
+    def _commit_task(self, ok: np.ndarray) -> None:
+        """Hook: keep the new per-step task quantities of the worlds ``ok`` (stepped and not diverged)."""
+
+    def _step_info(self) -> dict[str, np.ndarray]:
+        info: dict[str, np.ndarray] = {
+            "chamber_pressure_cmd_pa": self._p_cmd_pa.copy(),
+            "chamber_pressure_pa": self._p_pa_new.copy(),
+            "contact_force_n": self._forces_step.copy(),
+            "finger_contact": self._forces_step > 0.0,
+            "sim_unstable": np.zeros(self.num_envs, dtype=bool),
+        }
+        self._task_info(info)
+        return info
+
+    def _task_info(self, info: dict[str, np.ndarray]) -> None:
+        """Hook: the task's info keys, one row per world."""
+
+    def _terminated(self) -> np.ndarray:
+        """Hook: which worlds reached a terminal state."""
+        return np.zeros(self.num_envs, dtype=bool)
+
+    def _vector_info(self, info: dict[str, np.ndarray], present: np.ndarray) -> dict[str, Any]:
+        """Gymnasium's vector info: each key with its ``_key`` mask."""
+        out: dict[str, Any] = {}
+        for key, value in info.items():
+            out[key] = value
+            out[f"_{key}"] = present.copy()
+        return out
+
+    def _add_info(self, infos: dict[str, Any], info: Mapping[str, Any], i: int) -> None:
+        """Add world ``i``'s info as ``VectorEnv._add_info`` does (same dtypes)."""
+        VectorEnv._add_info(self, infos, dict(info), i)
+
+    def _obs_out(self) -> np.ndarray:
+        return self._obs.copy()
+
+    # ------------------------------------------------------------------ shared reward terms
+    def _vreward_grip(self) -> np.ndarray:
+        weakest = self._forces_step.min(axis=1)
+        return np.minimum(np.maximum(weakest / self._target_force_n(), 0.0), 1.0)
+
+    def _vcost_pressure(self) -> np.ndarray:
+        return _row_sum(self._p_cmd_pa) / (self.n_fingers * self.max_pressure_pa)
+
+    def _target_force_n(self) -> np.ndarray | float:
+        return float(self.worlds[0].target_force_n)  # type: ignore[attr-defined]
+
+
+class StaticBallVectorEnv(SoftGripVectorEnv):
+    """``SoftGrip/StaticBall-v0`` as a batched vector env (see :class:`StaticBallEnv` for the task and
+    this module's docstring for what is batched); ``deformation_info=True`` is not supported."""
+
+    TASK = StaticBallEnv
+
+    def _check_task_kwargs(self, kwargs: dict[str, Any]) -> None:
+        if kwargs.get("deformation_info"):
+            raise ValueError(
+                "deformation_info=True is invalid for the batched vector env: valid value is False (the surface "
+                "measure is per world and costs more than the physics; use single envs for it)"
+            )
+
+    def _init_task_arrays(self) -> None:
+        p = self.worlds[0]
+        assert isinstance(p, StaticBallEnv)
+        adr = [int(a) for a in p.queries.contact_sensor_adrs]
+        self._net_idx = np.array([[a + 1, a + 2, a + 3] for a in adr])
+        self._stress = p._stress
+
+    def _task_info(self, info: dict[str, np.ndarray]) -> None:
+        v = self._sensordata[:, self._net_idx]  # (n, fingers, 3)
+        x, y, z = v[..., 0], v[..., 1], v[..., 2]
+        net = np.sqrt(x * x + y * y + z * z)
+        info["contact_force_net_n"] = net
+        if self._stress is not None:
+            # the single env's matrix product, per world: BLAS need not round a wider product alike
+            stresses = [dict(self._stress.items(p, f)) for p, f in zip(self._p_pa_new, net, strict=True)]
+            for key in self._stress.keys:
+                info[key] = np.array([s[key] for s in stresses])
+
+
+class LiftingBallVectorEnv(SoftGripVectorEnv):
+    """``SoftGrip/LiftingBall-v0`` as a batched vector env (see :class:`LiftingBallEnv` for the task and
+    this module's docstring for what is batched)."""
+
+    TASK = LiftingBallEnv
+
+    def _init_task_arrays(self) -> None:
+        p = self.worlds[0]
+        assert isinstance(p, LiftingBallEnv)
+        n, b = self.num_envs, self._batch
+        self._mount_target_m = np.zeros(n)
+        self._hold_steps = np.zeros(n, dtype=np.int64)
+        self._height_m = np.zeros(n)
+        self._hold_needed = p._hold_steps_needed
+        self._lift_step_m = p._lift_step_m
+        self._plate_half_size_m = p._plate_half_size_m
+        self._plate_top_m = np.full(n, p._plate_top_m)
+        self._target_force = np.full(n, p.target_force_n)
+        self._obj_body, self._obj_geom = p._obj_body, p._obj_geom
+        self._xpos, self._geom_xpos = b.bind("xpos"), b.bind("geom_xpos")
+        self._geom_xmat = b.bind("geom_xmat")
+        self._obj_type = np.full(n, p._obj_shape[0])
+        self._obj_size = np.tile(np.asarray(p._obj_shape[1]), (n, 1))
+
+    def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
+        super()._reset_world_arrays(i, w)
+        assert isinstance(w, LiftingBallEnv)
+        self._mount_target_m[i] = w._mount_target_m
+        self._hold_steps[i] = w._hold_steps
+        self._height_m[i] = w._height_m
+        self._plate_top_m[i] = w._plate_top_m
+        self._target_force[i] = w.target_force_n
+        self._obj_type[i] = w._obj_shape[0]
+        self._obj_size[i] = w._obj_shape[1]
+
+    def _apply_lift(self, a_lift: np.ndarray, stepping: np.ndarray) -> None:
+        lo, hi = self._lift_range_m
+        target = np.minimum(np.maximum(self._mount_target_m + a_lift * self._lift_step_m, lo), hi)
+        self._mount_target_m[stepping] = target[stepping]
+        self._ctrl[:, self._lift_id] = self._mount_target_m
+
+    def _after_physics(self) -> None:
+        obs = self._obs_new
+        obs[:, self._obs_parts["mount_target_m"].start] = self._mount_target_m
+        self._height_new = self._object_height_m()
+        self._hold_new = np.where(self._height_new >= lifting_ball.SUCCESS_HEIGHT_M, self._hold_steps + 1, 0)
+
+    def _commit_task(self, ok: np.ndarray) -> None:
+        self._height_m[ok] = self._height_new[ok]
+        self._hold_steps[ok] = self._hold_new[ok]
+
+    def _object_height_m(self) -> np.ndarray:
+        """Height of each world's object's lowest point above its base plate (m)."""
+        z = self._geom_xpos[:, self._obj_geom, 2]
+        return z - self._below_centre_m() - self._plate_top_m
+
+    def _below_centre_m(self) -> np.ndarray:
+        return self._obj_size[:, 0]  # a sphere: its radius
+
+    def _target_force_n(self) -> np.ndarray:
+        return self._target_force
+
+    def _task_info(self, info: dict[str, np.ndarray]) -> None:
+        info["mount_target_m"] = self._mount_target_m.copy()
+        info["mount_height_m"] = self._obs_new[:, self._obs_parts["mount_height_m"].start].copy()
+        info["object_height_m"] = self._height_new.copy()
+        info["hold_time_s"] = self._hold_new * self.ctrl_dt_s
+        info["is_success"] = self._hold_new >= self._hold_needed
+
+    def _vreward_lift(self) -> np.ndarray:
+        return np.minimum(np.maximum(self._height_new / lifting_ball.SUCCESS_HEIGHT_M, 0.0), 1.0)
+
+    def _vreward_held(self) -> np.ndarray:
+        return np.where(self._hold_new >= self._hold_needed, 1.0, 0.0)
+
+    def _terminated(self) -> np.ndarray:
+        xy = self._xpos[:, self._obj_body, :2]
+        outside = np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1])) > self._plate_half_size_m
+        return (self._height_new < -lifting_ball.LOST_DROP_M) | outside
+
+
+class GraspVectorEnv(LiftingBallVectorEnv):
+    """``SoftGrip/Grasp-v0`` as a batched vector env (see :class:`GraspEnv` for the task and this module's
+    docstring for what is batched: each world runs on its own model, edited by its resets)."""
+
+    TASK = GraspEnv
+    PER_WORLD_MODELS = True
+
+    def _init_task_arrays(self) -> None:
+        super()._init_task_arrays()
+        self._episode_info: dict[str, Any] = {}  # the per-episode keys, stacked as Gymnasium stacks them
+
+    def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
+        super()._reset_world_arrays(i, w)
+        assert isinstance(w, GraspEnv)
+        episode = {
+            **w._object_info,
+            "free_closure_overlap_m": w._overlap_m.copy(),
+            "blocked_closure_force_n": w._blocked_force_n.copy(),
+        }
+        self._add_info(self._episode_info, episode, i)
+
+    def _below_centre_m(self) -> np.ndarray:
+        """How far each world's object's lowest point lies below its centre (m)
+        (:func:`softgrip_env.envs.objects.lowest_point_below_centre_m`, per shape)."""
+        size, kind = self._obj_size, self._obj_type
+        xmat = self._geom_xmat[:, self._obj_geom]
+        zx, zy, zz = xmat[:, 6], xmat[:, 7], xmat[:, 8]
+        cylinder = size[:, 0] * np.sqrt(np.maximum(0.0, 1.0 - zz * zz)) + size[:, 1] * np.abs(zz)
+        box = size[:, 0] * np.abs(zx) + size[:, 1] * np.abs(zy) + size[:, 2] * np.abs(zz)
+        out = np.where(kind == mujoco.mjtGeom.mjGEOM_CYLINDER, cylinder, box)
+        return np.where(kind == mujoco.mjtGeom.mjGEOM_SPHERE, size[:, 0], out)
+
+    def _task_info(self, info: dict[str, np.ndarray]) -> None:
+        super()._task_info(info)
+        for key, value in self._episode_info.items():
+            if not key.startswith("_"):
+                info[key] = value.copy()
+
+
+VECTOR_ENVS: dict[type[SoftGripEnv], type[SoftGripVectorEnv]] = {
+    StaticBallEnv: StaticBallVectorEnv,
+    LiftingBallEnv: LiftingBallVectorEnv,
+    GraspEnv: GraspVectorEnv,
+}
+"""The batched vector env of each task class."""
+
+__all__ = [
+    "MAX_NUM_ENVS",
+    "MAX_THREADS",
+    "VECTOR_ENVS",
+    "GraspVectorEnv",
+    "LiftingBallVectorEnv",
+    "SoftGripVectorEnv",
+    "StaticBallVectorEnv",
+]

@@ -15,6 +15,18 @@ env made with ``gym.make`` (Gymnasium's wrappers included), reported beside it.
 With ``--vector``, ``SyncVectorEnv`` and ``AsyncVectorEnv`` (forked workers) of ``--workers``
 copies are timed too (all copies' steps counted).
 
+The batched vector envs (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
+n_threads=T)``, ``softgrip_env/envs/vector.py``) are timed beside the raw physics of the same N
+worlds, for every N of ``--batched-n`` (1, 8, 64) and T of ``--batched-threads`` (1, 2) (``--no-batched``
+skips them). In blocks of ``--batched-block`` control steps, each ``step`` call is timed alone and
+the controls it wrote into the batch are copied out after its timing; the block is then replayed
+as raw physics: a second ``mujoco.batch.Batch`` of the same model(s) and thread count, given the
+env batch's state rows and warning counters of the block's start, steps ``n_substeps`` per control
+step with those controls (one ``Batch.step`` call each, no bound outputs, no env work), and must end
+in the env's state to the last bit (counted per block). A block in which a world's episode ends or
+a world is reset cannot be replayed (the reset is env work) and is left out of the ratio; the steps
+per second over the whole run, resets included, are reported beside it.
+
     MUJOCO_GL=disable .venv/bin/python scripts/bench_env.py --out outputs/bench_env.json
 """
 
@@ -43,6 +55,9 @@ VECTOR_LABELS = ("StaticBall-v0", "LiftingBall-v0", "Grasp-v0")
 
 TARGET_OWN_SHARE = 0.35
 """The env's own work should stay below this share of a step (issue 14)."""
+TARGET_BATCHED_SHARE = 0.8
+"""The batched vector env should reach this fraction of the raw batch physics' throughput at N = 64 on one
+thread (issue 14)."""
 
 
 def _actions(shape: tuple[int, ...], n: int, seed: int):
@@ -144,6 +159,73 @@ def _vector(env_id: str, kwargs: dict[str, Any], n_steps: int, seed: int, worker
     return {"steps_per_s": len(actions) * workers / elapsed}
 
 
+def _batched(env_id: str, num_envs: int, n_threads: int, n_steps: int, block: int, seed: int) -> dict[str, Any]:
+    """The batched vector env beside the raw batch physics of the same worlds (module docstring)."""
+    import gymnasium as gym
+    import numpy as np
+    from mujoco import batch
+
+    envs = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", n_threads=n_threads)
+    u = envs.unwrapped
+    b = u._batch
+    raw = batch.Batch(u.worlds[0].model, nsim=num_envs, nthread=n_threads)
+    if u.PER_WORLD_MODELS:
+        raw.set_models([w.model for w in u.worlds])
+    ctrl, raw_ctrl = b.bind("ctrl"), raw.bind("ctrl")
+    qpos, raw_qpos = b.bind("qpos"), raw.bind("qpos")
+    actions = _actions(envs.action_space.shape, n_steps + 10, seed)
+    envs.reset(seed=seed)
+    for a in actions[:10]:  # warm-up
+        envs.step(a)
+    ratios, env_s, raw_s, identical, left_out = [], [], [], [], 0
+    total_env_s, k = 0.0, 10
+    while k < len(actions):
+        chunk = actions[k : k + block]
+        k += len(chunk)
+        raw.state[:] = b.state
+        raw.warning[:] = b.warning
+        pending = bool(u._autoreset.any())
+        logged, t_env = [], 0.0
+        for a in chunk:
+            start = time.perf_counter()
+            _, _, terminated, truncated, _ = envs.step(a)
+            t_env += time.perf_counter() - start
+            logged.append(ctrl.copy())  # outside the timing
+            pending = pending or bool(terminated.any() or truncated.any())
+        total_env_s += t_env
+        if pending or len(chunk) < block:
+            left_out += 1
+            continue
+        nsub = u.n_substeps
+        start = time.perf_counter()
+        for c in logged:
+            raw_ctrl[:] = c
+            raw.step(nstep=nsub)
+        t_raw = time.perf_counter() - start
+        identical.append(bool(np.array_equal(raw_qpos, qpos)))
+        env_s.append(t_env / len(chunk))
+        raw_s.append(t_raw / len(chunk))
+        ratios.append(t_raw / t_env)
+    envs.close()
+    if not ratios:
+        raise RuntimeError(f"{env_id} N={num_envs}: every block had an episode end; use a smaller --batched-block")
+    return {
+        "num_envs": num_envs,
+        "n_threads": n_threads,
+        "batch_threads": int(b.nthread),
+        "blocks": len(ratios),
+        "blocks_left_out_for_episode_ends": left_out,
+        "raw_replay_identical_blocks": [int(sum(identical)), len(identical)],
+        "throughput_vs_raw_median": statistics.median(ratios),
+        "throughput_vs_raw_quartiles": [sorted(ratios)[len(ratios) // 4], sorted(ratios)[(3 * len(ratios)) // 4]],
+        "env_us_per_step_median": statistics.median(env_s) * 1e6,
+        "raw_us_per_step_median": statistics.median(raw_s) * 1e6,
+        "env_world_steps_per_s": num_envs / statistics.median(env_s),
+        "raw_world_steps_per_s": num_envs / statistics.median(raw_s),
+        "env_world_steps_per_s_with_resets": num_envs * (len(actions) - 10) / total_env_s,
+    }
+
+
 def _machine() -> dict[str, Any]:
     import gymnasium
     import mujoco
@@ -165,14 +247,23 @@ def _summary(values: list[float]) -> dict[str, Any]:
     return {"median": statistics.median(values), "min": min(values), "max": max(values), "all": values}
 
 
-def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict[str, Any]:
-    """Run every case; return the JSON document."""
+def run(
+    n_steps: int,
+    block: int,
+    workers: int,
+    seed: int,
+    vector: bool,
+    batched: tuple[tuple[int, ...], tuple[int, ...], int, int] | None = None,
+    single: bool = True,
+) -> dict[str, Any]:
+    """Run every case; return the JSON document. ``batched``: (N values, thread counts, steps, block)
+    of the batched vector env runs, or None to skip them."""
     os.environ.setdefault("MUJOCO_GL", "disable")  # nothing renders here
     import softgrip_env  # noqa: F401  (registers the tasks)
 
     loads = [os.getloadavg()]
     results = []
-    for label, env_id, kwargs in CASES:
+    for label, env_id, kwargs in CASES if single else ():
         entry: dict[str, Any] = {"label": label, "env_id": env_id, "kwargs": kwargs, "mode": "single", "n_envs": 1}
         entry.update(_single(env_id, kwargs, n_steps, block, seed))
         entry["own_share_below_target"] = entry["bare"]["own_share_median"] < TARGET_OWN_SHARE
@@ -184,6 +275,22 @@ def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict
                     {"label": label, "env_id": env_id, "kwargs": kwargs, "mode": kind, "n_envs": workers, **v}
                 )
         loads.append(os.getloadavg())
+    batched_results = []
+    if batched is not None:
+        sizes, threads, b_steps, b_block = batched
+        for label in VECTOR_LABELS:
+            env_id = f"SoftGrip/{label}"
+            for n_threads in threads:
+                for num_envs in sizes:
+                    entry = {"label": label, "env_id": env_id, "mode": "batched"}
+                    entry.update(_batched(env_id, num_envs, n_threads, b_steps, b_block, seed))
+                    entry["target_met_at_64_one_thread"] = (
+                        entry["throughput_vs_raw_median"] >= TARGET_BATCHED_SHARE
+                        if num_envs == 64 and n_threads == 1
+                        else None
+                    )
+                    batched_results.append(entry)
+            loads.append(os.getloadavg())
     return {
         "benchmark": "softgrip_env: the env's own share of a step beside raw mj_step, and steps per second",
         "config": {
@@ -194,10 +301,20 @@ def run(n_steps: int, block: int, workers: int, seed: int, vector: bool) -> dict
             "control_hz": 50,
             "target_own_share": TARGET_OWN_SHARE,
             "finger_model": "chain (default)",
+            "batched": None
+            if batched is None
+            else {
+                "num_envs": list(batched[0]),
+                "n_threads": list(batched[1]),
+                "steps": batched[2],
+                "block": batched[3],
+            },
+            "target_batched_vs_raw": TARGET_BATCHED_SHARE,
         },
         "machine": _machine(),
         "load_average_1_5_15": {"before": loads[0], "after_each_case": loads[1:]},
         "results": results,
+        "batched": batched_results,
     }
 
 
@@ -209,13 +326,40 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="copies in the vector envs (count)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--vector", action="store_true", help="also time Sync and Async vector envs")
+    parser.add_argument(
+        "--batched", action=argparse.BooleanOptionalAction, default=True, help="time the batched vector envs"
+    )
+    parser.add_argument("--batched-n", type=int, nargs="+", default=[1, 8, 64], help="worlds per batch (count)")
+    parser.add_argument("--batched-threads", type=int, nargs="+", default=[1, 2], help="batch threads (count)")
+    parser.add_argument("--batched-steps", type=int, default=300, help="control steps per batched case (count)")
+    parser.add_argument("--batched-block", type=int, default=20, help="control steps per batched block (count)")
+    parser.add_argument("--only-batched", action="store_true", help="skip the single-env and Sync/Async cases")
     args = parser.parse_args(argv)
+    for label in ("batched_steps", "batched_block"):
+        if getattr(args, label) < 1:
+            parser.error(f"--{label.replace('_', '-')}={getattr(args, label)} is invalid: valid range is integers >= 1")
+    for label in ("batched_n", "batched_threads"):
+        if min(getattr(args, label)) < 1:
+            parser.error(f"--{label.replace('_', '-')}={getattr(args, label)} is invalid: valid range is integers >= 1")
     for label in ("steps", "block", "workers"):
         if getattr(args, label) < 1:
             parser.error(f"--{label}={getattr(args, label)} is invalid: valid range is integers >= 1")
     if args.steps < 4 * args.block:
         parser.error(f"--steps={args.steps} is invalid: valid range is integers >= 4 x --block ({4 * args.block})")
-    doc = run(args.steps, args.block, args.workers, args.seed, vector=args.vector)
+    batched = (
+        (tuple(args.batched_n), tuple(args.batched_threads), args.batched_steps, args.batched_block)
+        if args.batched
+        else None
+    )
+    doc = run(
+        args.steps,
+        args.block,
+        args.workers,
+        args.seed,
+        vector=args.vector,
+        batched=batched,
+        single=not args.only_batched,
+    )
     from softgrip_env.io_utils import atomic_write_json
 
     out = Path(args.out)
@@ -232,6 +376,13 @@ def main(argv: list[str] | None = None) -> int:
                 )
         else:
             print(f"{e['label']:30s} {e['mode']:8s} x{e['n_envs']} {e['steps_per_s']:8.0f} steps/s")
+    for e in doc["batched"]:
+        print(
+            f"{e['label']:30s} batched  N={e['num_envs']:<3d} threads={e['n_threads']}  "
+            f"env {e['env_world_steps_per_s']:8.0f} world steps/s  raw {e['raw_world_steps_per_s']:8.0f}  "
+            f"ratio {e['throughput_vs_raw_median']:.3f} ({e['blocks']} blocks, replay identical "
+            f"{e['raw_replay_identical_blocks'][0]}/{e['raw_replay_identical_blocks'][1]})"
+        )
     print(f"load average before {doc['load_average_1_5_15']['before']}, wrote {out}")
     return 0
 

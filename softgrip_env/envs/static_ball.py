@@ -28,11 +28,14 @@ _SURROGATE_FEATURES = ("p", "p2", "f", "fp")
 
 
 class _StressEvaluator:
-    """``StressSurrogates.evaluate`` for the fingers' pressures and forces as one matrix product.
+    """``StressSurrogates.evaluate`` for the fingers' pressures and forces, term by term in a fixed order.
 
-    The surrogates are linear in the four features p, p^2, F and F p (Pa, Pa^2, N, N Pa); their
-    coefficients go into one (quantities x 4) matrix, zero where a quantity lacks a feature, so
-    the per-step cost is one small matrix product instead of one numpy pipeline per quantity.
+    The surrogates are linear in the four features p, p^2, F and F p (Pa, Pa^2, N, N Pa); each
+    quantity's coefficients are held as four numbers, zero where it lacks a feature, and evaluated as
+    ``((c_p p + c_p2 p^2) + c_f F) + c_fp F p``, clipped at zero. The single env evaluates it on Python
+    floats (a few values: cheaper than numpy's per-call overhead) and the batched vector env on
+    arrays of all worlds (:meth:`arrays`); both are IEEE double arithmetic in the same order, so they
+    agree to the last bit (a BLAS matrix product need not round a wide product as a narrow one).
 
     Args:
         surrogates: the fitted surrogates.
@@ -40,19 +43,29 @@ class _StressEvaluator:
 
     def __init__(self, surrogates: StressSurrogates) -> None:
         self.keys: tuple[str, ...] = tuple(surrogates.coefficients)
-        self._coef = np.zeros((len(self.keys), len(_SURROGATE_FEATURES)))
+        coef = np.zeros((len(self.keys), len(_SURROGATE_FEATURES)))
         for j, q in enumerate(self.keys):
             for feature, c in zip(FEATURES[q], surrogates.coefficients[q], strict=True):
-                self._coef[j, _SURROGATE_FEATURES.index(feature)] = c
+                coef[j, _SURROGATE_FEATURES.index(feature)] = c
+        self._coef: list[tuple[float, float, float, float]] = [(a, b, c, d) for a, b, c, d in coef.tolist()]
 
     def items(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> zip:
         """``(quantity, stresses (Pa) per finger)`` pairs for each finger's chamber pressure (Pa) and
         contact force (N), the stresses clipped at zero."""
-        p, f = pressure_pa.tolist(), force_n.tolist()  # a few values: the features in Python, one numpy array
-        x = np.array([p, [v * v for v in p], f, [a * b for a, b in zip(f, p, strict=True)]])
-        y = np.dot(self._coef, x)
-        np.maximum(y, 0.0, out=y)
-        return zip(self.keys, y, strict=True)
+        p, f = pressure_pa.tolist(), force_n.tolist()
+        values = [
+            np.array([max(c0 * a + c1 * (a * a) + c2 * b + c3 * (b * a), 0.0) for a, b in zip(p, f, strict=True)])
+            for c0, c1, c2, c3 in self._coef
+        ]
+        return zip(self.keys, values, strict=True)
+
+    def arrays(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> dict[str, np.ndarray]:
+        """The same stresses (Pa) for arrays of pressures (Pa) and forces (N) of any equal shape."""
+        p2, fp = pressure_pa * pressure_pa, force_n * pressure_pa
+        return {
+            key: np.maximum(c0 * pressure_pa + c1 * p2 + c2 * force_n + c3 * fp, 0.0)
+            for key, (c0, c1, c2, c3) in zip(self.keys, self._coef, strict=True)
+        }
 
 
 class StaticBallEnv(SoftGripEnv):
@@ -134,7 +147,7 @@ class StaticBallEnv(SoftGripEnv):
     (3,) (Pa), from each finger's filtered pressure and net contact force magnitude, the inputs
     the surrogates were fitted on (`softgrip_env.calibration.surrogates`; their fit errors are
     in the fitted file); with an actuation file without surrogates these keys are absent. They
-    cost about a tenth of a step (a few small numpy operations); `stress_info=False` leaves
+    cost a few microseconds (Python arithmetic on twelve values); `stress_info=False` leaves
     them out.
 
     The paper's total deformation comes with `gym.make(..., deformation_info=True)`:

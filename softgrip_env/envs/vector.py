@@ -38,8 +38,7 @@ What is batched, and what is not
 
 Not supported here (a clear ``ValueError``): rendering (``render_mode`` must be None; render a
 single env), and StaticBall's ``deformation_info`` (a per-world surface measure of 1800 points, more
-than the physics). The unstable-world ``info`` has no ``mujoco_warnings`` dict (the flag
-``sim_unstable`` is there).
+than the physics).
 
 Autoreset follows Gymnasium 1.x ``AutoresetMode.NEXT_STEP`` (``metadata["autoreset_mode"]``): the
 step after a world's episode ended resets that world, ignores its action and returns its reset
@@ -91,6 +90,14 @@ def _row_sum(columns: np.ndarray) -> np.ndarray:
     for k in range(1, columns.shape[-1]):
         out = out + columns[..., k]
     return out
+
+
+def _keep(dst: np.ndarray, src: np.ndarray, rows: np.ndarray | None) -> None:
+    """``dst[rows] = src[rows]``; all rows (one plain copy) when ``rows`` is None."""
+    if rows is None:
+        dst[...] = src
+    else:
+        dst[rows] = src[rows]
 
 
 class SoftGripVectorEnv(VectorEnv):
@@ -233,10 +240,13 @@ class SoftGripVectorEnv(VectorEnv):
             ``(observations, infos)``, the infos as Gymnasium's vector envs give them (arrays and ``_key`` masks).
         """
         n = self.num_envs
-        super().reset(seed=seed if isinstance(seed, int | np.integer) and not isinstance(seed, bool) else None)
+        if isinstance(seed, bool):
+            raise TypeError(f"seed={seed!r} must be an int, one seed per world, or None")
+        one_seed = isinstance(seed, int | np.integer)
+        super().reset(seed=int(seed) if one_seed else None)  # type: ignore[arg-type]
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+        elif isinstance(seed, int | np.integer):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
@@ -279,43 +289,53 @@ class SoftGripVectorEnv(VectorEnv):
         a = self._check_actions(actions)
         resetting = self._autoreset.copy()
         n_reset = int(resetting.sum())
-        stepping = ~resetting
         reset_infos: dict[str, Any] = {}
         if n_reset:
             # the reset worlds first: their rows are loaded before the others step, and they do not step
             reset_infos = self._reset_worlds(np.flatnonzero(resetting), [None] * n_reset, {})
         n = self.num_envs
-        rewards = np.zeros(n)
-        terminated = np.zeros(n, dtype=bool)
-        truncated = np.zeros(n, dtype=bool)
         if n_reset == n:
             self._autoreset[:] = False
-            return self._obs_out(), rewards, terminated, truncated, reset_infos
-        ids = None if n_reset == 0 else stepping
-        prev_obs, prev_info = self._last_obs.copy(), self._last_info
-        self._apply_actions(a, stepping)
-        failed = self._physics(ids)
-        obs, info, reward, term, diverged = self._after_step(stepping, failed)
-        rewards[stepping] = reward[stepping]
-        terminated[stepping] = term[stepping]
-        self._elapsed[stepping] += 1
-        limit = np.zeros(n, dtype=bool) if self.max_episode_steps is None else self._elapsed >= self.max_episode_steps
-        truncated[stepping] = (diverged | limit)[stepping]
+            zeros = np.zeros(n, dtype=bool)
+            return self._obs_out(), np.zeros(n), zeros, zeros.copy(), reset_infos
+        rows = None if n_reset == 0 else ~resetting  # the stepping worlds; None: all (no masked copies)
+        prev_obs, prev_info = self._last_obs, self._last_info
+        self._apply_actions(a, rows)
+        failed = self._physics(rows)
+        obs, info, rewards, terminated, diverged = self._after_step(rows, failed)
+        self._elapsed += 1 if rows is None else rows
+        truncated = diverged.copy()
+        if self.max_episode_steps is not None:
+            truncated |= self._elapsed >= self.max_episode_steps
         if diverged.any():  # as the single env: the last finite observation and info, zero reward
             obs[diverged] = prev_obs[diverged]
             for key, value in info.items():
-                if key in prev_info and key != "sim_unstable":
+                if key in prev_info:
                     value[diverged] = prev_info[key][diverged]
             for key, *_ in self._terms:
                 info[key][diverged] = 0.0
+            info["sim_unstable"][diverged] = True
             rewards[diverged] = 0.0
             terminated[diverged] = False
-        self._obs[stepping] = obs[stepping]
-        self._last_obs[stepping] = obs[stepping]
-        infos = self._vector_info(info, stepping)
+        present = np.ones(n, dtype=bool) if rows is None else rows
+        if rows is None:
+            self._obs[:] = obs
+            self._last_obs = obs
+            self._last_info = info  # as the single env, which keeps the info it returns
+        else:
+            self._obs[rows] = obs[rows]
+            self._last_obs = self._last_obs.copy()
+            self._last_obs[rows] = obs[rows]
+            for out in (rewards, terminated, truncated):
+                out[resetting] = 0
+            self._remember_info(info, rows)
+        infos = self._vector_info(info, present)
         if n_reset:
             self._merge_reset_infos(infos, reset_infos, resetting)
-        self._remember_info(info, np.flatnonzero(stepping))
+        for i in np.flatnonzero(diverged).tolist():  # MuJoCo's warnings by name, as the single env reports them
+            counts = self._batch.warning[i, :, 1].tolist()
+            warnings = {mujoco.mjtWarning(j).name: int(c) for j, c in enumerate(counts) if c}
+            self._add_info(infos, {"mujoco_warnings": warnings}, i)
         self._autoreset = terminated | truncated
         return self._obs_out(), rewards, terminated, truncated, infos
 
@@ -337,10 +357,11 @@ class SoftGripVectorEnv(VectorEnv):
             b.warning[i, :, 0] = w.data.warning.lastinfo
             b.warning[i, :, 1] = w.data.warning.number
             self._obs[i] = obs
-            self._last_obs[i] = obs
             self._elapsed[i] = 0
             self._reset_world_arrays(i, w)
             self._add_info(infos, info, i)
+        self._last_obs = self._last_obs.copy()  # a new array: the old one may be in use as a step's observation
+        self._last_obs[ids] = self._obs[ids]
         self._remember_info(infos, ids)
         if self.PER_WORLD_MODELS:
             b.set_models([w.model for w in self.worlds])  # the resets edited them: set them again
@@ -348,13 +369,15 @@ class SoftGripVectorEnv(VectorEnv):
 
     def _remember_info(self, infos: Mapping[str, Any], rows: np.ndarray) -> None:
         """Keep the rows ``rows`` of ``infos`` as those worlds' last info (what a diverged step repeats)."""
+        last_info = dict(self._last_info)  # new arrays: the old ones may have been handed out
         for key, value in infos.items():
             if key.startswith("_"):
                 continue
-            last = self._last_info.get(key)
-            if last is None:
-                last = self._last_info[key] = np.zeros_like(value)
+            old = last_info.get(key)
+            last = np.zeros_like(value) if old is None else old.copy()
             last[rows] = value[rows]
+            last_info[key] = last
+        self._last_info = last_info
 
     def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
         """Hook: world ``i``'s per-world arrays from its task just reset (extend with super)."""
@@ -393,17 +416,16 @@ class SoftGripVectorEnv(VectorEnv):
             raise ValueError("actions contain NaN or infinity: valid range is [-1, 1]")
         return np.minimum(np.maximum(a, -1.0), 1.0)
 
-    def _apply_actions(self, a: np.ndarray, stepping: np.ndarray) -> None:
+    def _apply_actions(self, a: np.ndarray, rows: np.ndarray | None) -> None:
         n_p = self._n_p
         commands = (a[:, :n_p] + 1.0) * self._half_max_pressure_pa
         p_cmd = commands if n_p == self.n_fingers else np.repeat(commands, self.n_fingers, axis=1)
-        self._p_cmd_pa[stepping] = p_cmd[stepping]
-        ctrl = self._ctrl
-        ctrl[:, self._p_ids] = self._p_cmd_pa
+        _keep(self._p_cmd_pa, p_cmd, rows)
+        self._ctrl[:, self._p_ids] = self._p_cmd_pa
         if self._has_lift:
-            self._apply_lift(a[:, n_p], stepping)
+            self._apply_lift(a[:, n_p], rows)
 
-    def _apply_lift(self, a_lift: np.ndarray, stepping: np.ndarray) -> None:
+    def _apply_lift(self, a_lift: np.ndarray, rows: np.ndarray | None) -> None:
         """Hook: the mount's speed command."""
 
     def _physics(self, ids: np.ndarray | None) -> np.ndarray:
@@ -440,10 +462,10 @@ class SoftGripVectorEnv(VectorEnv):
         obs[:, parts["object_vel_m_s"]] = vel
 
     def _after_step(
-        self, stepping: np.ndarray, failed: np.ndarray
+        self, rows: np.ndarray | None, failed: np.ndarray
     ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
-        """Observation, info, reward, termination and divergence of every world (rows of resetting worlds
-        are computed and then left out by the caller)."""
+        """Observation, info, reward, termination and divergence of every world (``rows``: the stepped
+        worlds, None for all; the others' values are computed and left out)."""
         obs = self._obs_new
         sensors = self._sensordata
         obs[:, self._obs_kinematics_slice] = sensors[:, self._kinematics_slice]
@@ -454,11 +476,17 @@ class SoftGripVectorEnv(VectorEnv):
         self._after_physics()
         warned = (self._batch.warning[:, self._fatal, 1] > 0).any(axis=1)
         nonfinite = ~np.isfinite(obs.sum(axis=1))  # before clipping: NaN or inf anywhere
-        diverged = (warned | nonfinite | failed) & stepping
+        diverged = warned | nonfinite | failed
+        if rows is not None:
+            diverged &= rows
         finished = np.minimum(np.maximum(obs, self._obs_low), self._obs_high)
-        self._p_pa[stepping] = self._p_pa_new[stepping]
-        self._forces_n[stepping] = forces[stepping]
-        self._commit_task(stepping & ~diverged)
+        _keep(self._p_pa, self._p_pa_new, rows)
+        _keep(self._forces_n, forces, rows)
+        if diverged.any():
+            ok = ~diverged if rows is None else rows & ~diverged
+            self._commit_task(ok)
+        else:
+            self._commit_task(rows)
         info = self._step_info()
         reward = np.zeros(self.num_envs)
         for key, factor, method in self._terms:
@@ -471,8 +499,9 @@ class SoftGripVectorEnv(VectorEnv):
     def _after_physics(self) -> None:
         """Hook: the task's per-step quantities from the outputs (into ``*_new`` arrays, committed later)."""
 
-    def _commit_task(self, ok: np.ndarray) -> None:
-        """Hook: keep the new per-step task quantities of the worlds ``ok`` (stepped and not diverged)."""
+    def _commit_task(self, ok: np.ndarray | None) -> None:
+        """Hook: keep the new per-step task quantities of the worlds ``ok`` (stepped and not diverged;
+        None: all)."""
 
     def _step_info(self) -> dict[str, np.ndarray]:
         info: dict[str, np.ndarray] = {
@@ -499,10 +528,6 @@ class SoftGripVectorEnv(VectorEnv):
             out[key] = value
             out[f"_{key}"] = present.copy()
         return out
-
-    def _add_info(self, infos: dict[str, Any], info: Mapping[str, Any], i: int) -> None:
-        """Add world ``i``'s info as ``VectorEnv._add_info`` does (same dtypes)."""
-        VectorEnv._add_info(self, infos, dict(info), i)
 
     def _obs_out(self) -> np.ndarray:
         return self._obs.copy()
@@ -544,11 +569,8 @@ class StaticBallVectorEnv(SoftGripVectorEnv):
         x, y, z = v[..., 0], v[..., 1], v[..., 2]
         net = np.sqrt(x * x + y * y + z * z)
         info["contact_force_net_n"] = net
-        if self._stress is not None:
-            # the single env's matrix product, per world: BLAS need not round a wider product alike
-            stresses = [dict(self._stress.items(p, f)) for p, f in zip(self._p_pa_new, net, strict=True)]
-            for key in self._stress.keys:
-                info[key] = np.array([s[key] for s in stresses])
+        if self._stress is not None:  # the single env's arithmetic, in its order, on all worlds at once
+            info.update(self._stress.arrays(self._p_pa_new, net))
 
 
 class LiftingBallVectorEnv(SoftGripVectorEnv):
@@ -586,10 +608,10 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         self._obj_type[i] = w._obj_shape[0]
         self._obj_size[i] = w._obj_shape[1]
 
-    def _apply_lift(self, a_lift: np.ndarray, stepping: np.ndarray) -> None:
+    def _apply_lift(self, a_lift: np.ndarray, rows: np.ndarray | None) -> None:
         lo, hi = self._lift_range_m
         target = np.minimum(np.maximum(self._mount_target_m + a_lift * self._lift_step_m, lo), hi)
-        self._mount_target_m[stepping] = target[stepping]
+        _keep(self._mount_target_m, target, rows)
         self._ctrl[:, self._lift_id] = self._mount_target_m
 
     def _after_physics(self) -> None:
@@ -598,9 +620,9 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         self._height_new = self._object_height_m()
         self._hold_new = np.where(self._height_new >= lifting_ball.SUCCESS_HEIGHT_M, self._hold_steps + 1, 0)
 
-    def _commit_task(self, ok: np.ndarray) -> None:
-        self._height_m[ok] = self._height_new[ok]
-        self._hold_steps[ok] = self._hold_new[ok]
+    def _commit_task(self, ok: np.ndarray | None) -> None:
+        _keep(self._height_m, self._height_new, ok)
+        _keep(self._hold_steps, self._hold_new, ok)
 
     def _object_height_m(self) -> np.ndarray:
         """Height of each world's object's lowest point above its base plate (m)."""

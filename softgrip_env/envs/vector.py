@@ -69,6 +69,9 @@ from softgrip_env.envs.static_ball import StaticBallEnv
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a batch row holds: the integration state (``mjb_nstate``)."""
 
+_SPHERE, _CYLINDER = int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+"""Geom types as plain ints: an array compared with MuJoCo's enum objects goes element by element in Python."""
+
 MAX_NUM_ENVS = 65536
 """Largest ``num_envs`` (dimensionless count): far beyond what one machine's memory steps usefully."""
 MAX_THREADS = 1024
@@ -81,6 +84,14 @@ def _check_count(label: str, value: Any, top: int) -> int:
     if not 1 <= value <= top:
         raise ValueError(f"{label}={value!r} is invalid: valid range is integers 1..{top} (count)")
     return int(value)
+
+
+def _as_slice(ids: np.ndarray) -> slice | np.ndarray:
+    """Consecutive ids as a slice (a view, no gather), else the ids."""
+    ids = np.asarray(ids)
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + ids.size)
+    return ids
 
 
 def _row_sum(columns: np.ndarray) -> np.ndarray:
@@ -191,8 +202,8 @@ class SoftGripVectorEnv(VectorEnv):
         self._n_p = p._n_pressure_actions
         self._half_max_pressure_pa = p._half_max_pressure_pa
         self._inv_max_pressure = p._inv_max_pressure
-        self._p_ids = np.asarray(p._p_ids)
-        self._p_act_adr = np.asarray(p._p_act_adr)
+        self._p_ids = _as_slice(p._p_ids)
+        self._p_act_adr = _as_slice(p._p_act_adr)
         self._obj_dof = p._obj_dof
         self._obs_low, self._obs_high = p._obs_low.copy(), p._obs_high.copy()
         self._fatal = np.arange(p._fatal_warnings.start, p._fatal_warnings.stop)
@@ -450,7 +461,7 @@ class SoftGripVectorEnv(VectorEnv):
     def _read_state(self) -> None:
         """The observed parts of ``act``, ``qvel`` and ``qpos`` at the start of the last substep."""
         obs, parts = self._obs_new, self._obs_parts
-        self._p_pa_new = self._act[:, self._p_act_adr]
+        self._p_pa_new = self._act[:, self._p_act_adr].copy()
         obs[:, parts["chamber_pressure_fraction"]] = self._p_pa_new * self._inv_max_pressure
         vel = obs[:, parts["object_vel_m_s"]]
         dof = self._obj_dof
@@ -683,8 +694,8 @@ class GraspVectorEnv(LiftingBallVectorEnv):
         zx, zy, zz = xmat[:, 6], xmat[:, 7], xmat[:, 8]
         cylinder = size[:, 0] * np.sqrt(np.maximum(0.0, 1.0 - zz * zz)) + size[:, 1] * np.abs(zz)
         box = size[:, 0] * np.abs(zx) + size[:, 1] * np.abs(zy) + size[:, 2] * np.abs(zz)
-        out = np.where(kind == mujoco.mjtGeom.mjGEOM_CYLINDER, cylinder, box)
-        return np.where(kind == mujoco.mjtGeom.mjGEOM_SPHERE, size[:, 0], out)
+        out = np.where(kind == _CYLINDER, cylinder, box)
+        return np.where(kind == _SPHERE, size[:, 0], out)
 
     def _task_info(self, info: dict[str, np.ndarray]) -> None:
         super()._task_info(info)

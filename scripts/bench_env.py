@@ -18,14 +18,14 @@ copies are timed too (all copies' steps counted).
 The batched vector envs (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
 n_threads=T)``, ``softgrip_env/envs/vector.py``) are timed beside the raw physics of the same N
 worlds, for every N of ``--batched-n`` (1, 8, 64) and T of ``--batched-threads`` (1, 2) (``--no-batched``
-skips them). In blocks of ``--batched-block`` control steps, each ``step`` call is timed alone and
-the controls it wrote into the batch are copied out after its timing; the block is then replayed
-as raw physics: a second ``mujoco.batch.Batch`` of the same model(s) and thread count, given the
-env batch's state rows and warning counters of the block's start, steps ``n_substeps`` per control
-step with those controls (one ``Batch.step`` call each, no bound outputs, no env work), and must end
-in the env's state to the last bit (counted per block). A block in which a world's episode ends or
-a world is reset cannot be replayed (the reset is env work) and is left out of the ratio; the steps
-per second over the whole run, resets included, are reported beside it.
+skips them). Every control step is timed twice, back to back, so that the machine's load hits both
+alike: the env's ``step`` call, and then its raw physics: a second ``mujoco.batch.Batch`` of the same
+model(s) and thread count, given (outside the timings) the env batch's state rows and warning counters
+of the step's start and the controls the env wrote, steps ``n_substeps`` (one ``Batch.step`` call, no
+bound outputs, no env work); it must end in the env's state to the last bit (counted per step). The
+ratio raw / env is taken over blocks of ``--batched-block`` steps (median and quartiles). A step that
+resets worlds cannot be replayed (the reset is env work) and is left out of the ratio; the steps per
+second over the whole run, resets included, are reported beside it.
 
     MUJOCO_GL=disable .venv/bin/python scripts/bench_env.py --out outputs/bench_env.json
 """
@@ -178,44 +178,42 @@ def _batched(env_id: str, num_envs: int, n_threads: int, n_steps: int, block: in
     for a in actions[:10]:  # warm-up
         envs.step(a)
     ratios, env_s, raw_s, identical, left_out = [], [], [], [], 0
-    total_env_s, k = 0.0, 10
-    while k < len(actions):
-        chunk = actions[k : k + block]
-        k += len(chunk)
-        raw.state[:] = b.state
-        raw.warning[:] = b.warning
-        pending = bool(u._autoreset.any())
-        logged, t_env = [], 0.0
-        for a in chunk:
+    total_env_s, nsub = 0.0, u.n_substeps
+    block_env, block_raw, block_n = 0.0, 0.0, 0
+    for a in actions[10:]:
+        if u._autoreset.any():  # this step resets worlds (env work that the physics replay cannot repeat)
             start = time.perf_counter()
-            _, _, terminated, truncated, _ = envs.step(a)
-            t_env += time.perf_counter() - start
-            logged.append(ctrl.copy())  # outside the timing
-            pending = pending or bool(terminated.any() or truncated.any())
-        total_env_s += t_env
-        if pending or len(chunk) < block:
+            envs.step(a)
+            total_env_s += time.perf_counter() - start
             left_out += 1
             continue
-        nsub = u.n_substeps
+        raw.state[:] = b.state  # outside the timings: the replay starts from the env's state
+        raw.warning[:] = b.warning
         start = time.perf_counter()
-        for c in logged:
-            raw_ctrl[:] = c
-            raw.step(nstep=nsub)
+        envs.step(a)
+        t_env = time.perf_counter() - start
+        raw_ctrl[:] = ctrl  # the controls the env wrote for this step
+        start = time.perf_counter()
+        raw.step(nstep=nsub)
         t_raw = time.perf_counter() - start
         identical.append(bool(np.array_equal(raw_qpos, qpos)))
-        env_s.append(t_env / len(chunk))
-        raw_s.append(t_raw / len(chunk))
-        ratios.append(t_raw / t_env)
+        total_env_s += t_env
+        block_env, block_raw, block_n = block_env + t_env, block_raw + t_raw, block_n + 1
+        if block_n == block:
+            env_s.append(block_env / block)
+            raw_s.append(block_raw / block)
+            ratios.append(block_raw / block_env)
+            block_env, block_raw, block_n = 0.0, 0.0, 0
     envs.close()
     if not ratios:
-        raise RuntimeError(f"{env_id} N={num_envs}: every block had an episode end; use a smaller --batched-block")
+        raise RuntimeError(f"{env_id} N={num_envs}: fewer steps than one block without resets; raise --batched-steps")
     return {
         "num_envs": num_envs,
         "n_threads": n_threads,
         "batch_threads": int(b.nthread),
         "blocks": len(ratios),
-        "blocks_left_out_for_episode_ends": left_out,
-        "raw_replay_identical_blocks": [int(sum(identical)), len(identical)],
+        "steps_left_out_for_resets": left_out,
+        "raw_replay_identical_steps": [int(sum(identical)), len(identical)],
         "throughput_vs_raw_median": statistics.median(ratios),
         "throughput_vs_raw_quartiles": [sorted(ratios)[len(ratios) // 4], sorted(ratios)[(3 * len(ratios)) // 4]],
         "env_us_per_step_median": statistics.median(env_s) * 1e6,
@@ -381,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{e['label']:30s} batched  N={e['num_envs']:<3d} threads={e['n_threads']}  "
             f"env {e['env_world_steps_per_s']:8.0f} world steps/s  raw {e['raw_world_steps_per_s']:8.0f}  "
             f"ratio {e['throughput_vs_raw_median']:.3f} ({e['blocks']} blocks, replay identical "
-            f"{e['raw_replay_identical_blocks'][0]}/{e['raw_replay_identical_blocks'][1]})"
+            f"{e['raw_replay_identical_steps'][0]}/{e['raw_replay_identical_steps'][1]} steps)"
         )
     print(f"load average before {doc['load_average_1_5_15']['before']}, wrote {out}")
     return 0

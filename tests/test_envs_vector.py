@@ -236,3 +236,44 @@ def test_bad_task_arguments_and_actions_are_refused():
     with pytest.raises(ValueError, match=r"NaN or infinity"):
         envs.step(np.full((2, 4), np.nan, dtype=np.float32))
     envs.close()
+
+
+# ---------------------------------------------------------------------------------------- reward threshold
+def test_reward_threshold_is_the_largest_return_without_success():
+    """The lifting tasks' ``reward_threshold`` is the most an episode can return without ever succeeding:
+    the ``held`` term is then 0 and grip and lift add at most their weights per step (each term is in
+    [0, 1], the pressure term a cost), over the registered time limit. StaticBall defines no success
+    and has no threshold."""
+    from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS
+
+    assert gym.spec("SoftGrip/StaticBall-v0").reward_threshold is None
+    for env_id in ("SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0"):
+        spec = gym.spec(env_id)
+        single = gym.make(env_id)
+        assert single.unwrapped.reward_weights == dict(DEFAULT_REWARD_WEIGHTS)  # Grasp keeps LiftingBall's terms
+        bound = spec.max_episode_steps * (DEFAULT_REWARD_WEIGHTS["grip"] + DEFAULT_REWARD_WEIGHTS["lift"])
+        assert spec.reward_threshold == bound
+        single.close()
+
+
+def test_scripted_lift_beats_the_threshold_in_every_world():
+    """The scripted ramp-then-lift at 60 kPa, run in two batched LiftingBall worlds over the registered
+    400 steps, succeeds in both and returns more than ``reward_threshold`` (so the threshold is
+    reachable, by a policy that does hold the ball)."""
+    from softgrip_env.envs.scripted import RampThenLift
+
+    env_id = "SoftGrip/LiftingBall-v0"
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    single = gym.make(env_id)
+    policy = RampThenLift(single, 60e3)
+    obs, _ = envs.reset(seed=0)
+    returns, succeeded = np.zeros(2), np.zeros(2, dtype=bool)
+    for k in range(gym.spec(env_id).max_episode_steps):
+        obs, reward, terminated, truncated, info = envs.step(np.stack([policy(o, k) for o in obs]))
+        returns += reward
+        succeeded |= info["is_success"]
+        assert not terminated.any()
+    assert truncated.all() and succeeded.all()
+    assert (returns > gym.spec(env_id).reward_threshold).all()
+    envs.close()
+    single.close()

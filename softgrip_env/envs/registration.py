@@ -13,15 +13,29 @@ import gymnasium
 NAMESPACE = "SoftGrip"
 
 # id, entry point, batched vector entry point (gym.make_vec(..., vectorization_mode="vector_entry_point"),
-# softgrip_env/envs/vector.py), max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s), kwargs.
+# softgrip_env/envs/vector.py), max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s),
+# reward_threshold, kwargs.
 # The kwargs are empty: each task's defaults live in its class, and the actuation defaults to
 # the finger model's default fitted file (its default_fitted_file in softgrip_env/mjcf/finger_models/;
 # a new default file is a new task version).
+# reward_threshold, where the task defines success (the lifting tasks): the largest return an episode
+# can reach without ever succeeding, so a return above it means the object was held. Without success
+# the `held` term is 0 on every step, and the other terms add at most grip 0.5 + lift 1.0 per step
+# (each in [0, 1] times its default weight; the pressure term is a cost): 400 x 1.5 = 600. The
+# scripted ramp-then-lift at 60 kPa returns about 700 (tests/test_envs_vector.py checks both).
+# StaticBall defines no success: no threshold.
 _VECTOR = "softgrip_env.envs.vector"
-_TASKS: tuple[tuple[str, str, str, int, dict[str, Any]], ...] = (
-    ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", f"{_VECTOR}:StaticBallVectorEnv", 200, {}),
-    ("LiftingBall-v0", "softgrip_env.envs.lifting_ball:LiftingBallEnv", f"{_VECTOR}:LiftingBallVectorEnv", 400, {}),
-    ("Grasp-v0", "softgrip_env.envs.grasp:GraspEnv", f"{_VECTOR}:GraspVectorEnv", 400, {}),
+_TASKS: tuple[tuple[str, str, str, int, float | None, dict[str, Any]], ...] = (
+    ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", f"{_VECTOR}:StaticBallVectorEnv", 200, None, {}),
+    (
+        "LiftingBall-v0",
+        "softgrip_env.envs.lifting_ball:LiftingBallEnv",
+        f"{_VECTOR}:LiftingBallVectorEnv",
+        400,
+        600.0,
+        {},
+    ),
+    ("Grasp-v0", "softgrip_env.envs.grasp:GraspEnv", f"{_VECTOR}:GraspVectorEnv", 400, 600.0, {}),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
@@ -29,13 +43,14 @@ ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
 
 def register_all() -> None:
     """Register the tasks with Gymnasium (idempotent)."""
-    for (_name, entry_point, vector_entry_point, steps, kwargs), env_id in zip(_TASKS, ENV_IDS, strict=True):
+    for (_name, entry_point, vector_entry_point, steps, threshold, kwargs), env_id in zip(_TASKS, ENV_IDS, strict=True):
         if env_id not in gymnasium.registry:
             gymnasium.register(
                 id=env_id,
                 entry_point=entry_point,
                 vector_entry_point=vector_entry_point,
                 max_episode_steps=steps,
+                reward_threshold=threshold,
                 kwargs=dict(kwargs),
             )
 

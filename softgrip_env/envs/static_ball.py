@@ -181,6 +181,9 @@ class StaticBallEnv(SoftGripEnv):
       positions, contacts and sensors; the chamber pressures, the object velocity and the mount
       height were read one substep later, after the integration (positions, bends, contact forces
       and every reward are unchanged to the last bit; `scripts/env_reference.py`).
+      The stress surrogates are since evaluated term by term in a fixed order instead of as a BLAS
+      matrix product, the same arithmetic for one env and for the batched vector env; the `info`
+      stresses change by rounding only (observations and rewards do not use them).
     """
 
     SCENE: ClassVar[str] = "static_ball"

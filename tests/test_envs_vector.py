@@ -121,6 +121,30 @@ def test_divergence_stays_in_its_world_and_matches_the_single_env():
     batched.close()
 
 
+@pytest.mark.parametrize("env_id", ["SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0"])
+def test_a_lost_object_terminates_its_world_as_in_the_single_env(env_id):
+    """An object moved 0.2 m sideways (off the base plate's footprint) terminates that world's episode at
+    the next step, as the single env does (compared bit for bit), and the world is reset the step after;
+    random actions alone rarely lose the object, so the termination rule is exercised here."""
+    single, batched = _pair(env_id)
+    u = batched.unwrapped
+    assert isinstance(u, LiftingBallVectorEnv)
+    q = u.worlds[0]._obj_qpos
+    actions = _actions(single.action_space, 8, seed=6)
+    _run_both(single, batched, actions[:5])
+    single.envs[2].unwrapped.data.qpos[q] += 0.2
+    u._batch.bind("qpos")[2, q] += 0.2
+    for k in (5, 6):
+        expected, out = single.step(actions[k]), batched.step(actions[k])
+        for want, have in zip(expected[:4], out[:4], strict=True):
+            assert have.dtype == want.dtype and np.array_equal(have, want)
+        _assert_infos_identical(expected[4], out[4], f"step {k}")
+        if k == 5:
+            assert expected[2][2] and not expected[2][:2].any()  # world 2 alone lost its object
+    single.close()
+    batched.close()
+
+
 def test_results_do_not_depend_on_the_thread_count():
     """MuJoCo's batch API is bit-identical to a serial loop at any thread count: 1 and 2 threads give the
     same observations over 60 steps (exact: the same mj_step on the same states, in another order)."""

@@ -14,7 +14,7 @@ What is batched, and what is not
 * **Physics**: every step of every world goes through the batch. Each control step is two batch
   calls, ``n_substeps - 1`` substeps and then the last one, so that the observation is of the
   same instant as the single env's (the start of the last substep: the state rows between the two
-  calls give ``act``, ``qvel`` and ``qpos``; the outputs ``sensordata``, ``xpos``, ``geom_xpos`` and
+  calls give ``act``, ``qvel`` and ``qpos``; the outputs ``sensordata``, ``geom_xpos`` and
   ``geom_xmat`` after the second call are of the start of the last substep, as after ``mj_step``).
   The batch API loads each row into an ``MjData`` with ``mj_setState`` (``mjSTATE_INTEGRATION``, warm
   start included) and steps it with ``mj_step``, so its results are those of a loop of ``mj_step``
@@ -603,8 +603,13 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         self._plate_top_m = np.full(n, p._plate_top_m)
         self._target_force = np.full(n, p.target_force_n)
         self._obj_body, self._obj_geom = p._obj_body, p._obj_geom
-        self._xpos, self._geom_xpos = b.bind("xpos"), b.bind("geom_xpos")
-        self._geom_xmat = b.bind("geom_xmat")
+        self._geom_xpos, self._geom_xmat = b.bind("geom_xpos"), b.bind("geom_xmat")
+        g = self._obj_geom
+        if int(p.model.geom_sameframe[g]) == int(mujoco.mjtSameFrame.mjSAMEFRAME_BODY):
+            # the geom's frame is its body's: MuJoCo copies the body's xpos into geom_xpos, one output less
+            self._obj_xy = self._geom_xpos[:, g, :2]
+        else:
+            self._obj_xy = b.bind("xpos")[:, self._obj_body, :2]
         self._obj_type = np.full(n, p._obj_shape[0])
         self._obj_size = np.tile(np.asarray(p._obj_shape[1]), (n, 1))
 
@@ -660,7 +665,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         return np.where(self._hold_new >= self._hold_needed, 1.0, 0.0)
 
     def _terminated(self) -> np.ndarray:
-        xy = self._xpos[:, self._obj_body, :2]
+        xy = self._obj_xy
         outside = np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1])) > self._plate_half_size_m
         return (self._height_new < -lifting_ball.LOST_DROP_M) | outside
 

@@ -145,6 +145,34 @@ def test_a_lost_object_terminates_its_world_as_in_the_single_env(env_id):
     batched.close()
 
 
+def test_the_exact_fallback_step_reproduces_the_batch_step():
+    """A world whose warning counters rise in a step (where the batch's rollout would stop it) is stepped
+    again with ``mj_step`` on its task's own ``MjData`` from the step's starting state; that path gives
+    the batch's result bit for bit (the same computation), checked here on Grasp, whose worlds each run
+    their own model."""
+    envs = gym.make_vec("SoftGrip/Grasp-v0", num_envs=N_WORLDS, vectorization_mode="vector_entry_point")
+    u = envs.unwrapped
+    assert isinstance(u, GraspVectorEnv)
+    b = u._batch
+    actions = _actions(envs.action_space, 12, seed=8)
+    envs.reset(seed=2)
+    for a in actions[:10]:
+        envs.step(a)
+    start, warnings = b.state.copy(), b.warning.copy()
+    envs.step(actions[10])
+    ctrl = b.bind("ctrl")
+    offset = (ctrl.ctypes.data - b.state.ctypes.data) // ctrl.itemsize
+    start[:, offset : offset + ctrl.shape[1]] = ctrl  # the step's starting state with the controls it applied
+    batched = {item: value.copy() for item, value in u._cur.items()}
+    after = b.state.copy()
+    for i in range(N_WORLDS):
+        u._step_world_exactly(i, start[i], warnings[i])
+    for item, value in batched.items():
+        assert np.array_equal(u._cur[item], value), item
+    assert np.array_equal(b.state, after)
+    envs.close()
+
+
 def test_results_do_not_depend_on_the_thread_count():
     """MuJoCo's batch API is bit-identical to a serial loop at any thread count: 1 and 2 threads give the
     same observations over 60 steps (exact: the same mj_step on the same states, in another order)."""

@@ -69,6 +69,8 @@ from softgrip_env.envs.static_ball import StaticBallEnv
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 """What a batch row holds: the integration state (``mjb_nstate``)."""
 
+_STATE_ITEMS = ("act", "qvel", "qpos")
+"""State fields the observation reads at the start of the last substep."""
 _SPHERE, _CYLINDER = int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 """Geom types as plain ints: an array compared with MuJoCo's enum objects goes element by element in Python."""
 
@@ -188,6 +190,7 @@ class SoftGripVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=bool)
         self._needs_reset = True
         self._init_task_arrays()
+        self._init_records()
 
     # ------------------------------------------------------------------ construction
     def _check_task_kwargs(self, kwargs: dict[str, Any]) -> None:
@@ -215,8 +218,9 @@ class SoftGripVectorEnv(VectorEnv):
             offsets[name] = slice(start, start + size)
             start += size
         self._obs_parts = offsets
-        self._ctrl, self._qpos, self._qvel, self._act = b.bind("ctrl"), b.bind("qpos"), b.bind("qvel"), b.bind("act")
-        self._sensordata = b.bind("sensordata")
+        self._ctrl = b.bind("ctrl")
+        self._state_views = {item: b.bind(item) for item in _STATE_ITEMS}
+        self._record_items: list[str] = [*_STATE_ITEMS, "sensordata"]  # tasks add the fields they read
         if self._has_lift:
             self._lift_id = p._lift_id
             self._slide_qpos, self._slide_dof = p._slide_qpos, p._slide_dof
@@ -439,37 +443,101 @@ class SoftGripVectorEnv(VectorEnv):
     def _apply_lift(self, a_lift: np.ndarray, rows: np.ndarray | None) -> None:
         """Hook: the mount's speed command."""
 
-    def _physics(self, ids: np.ndarray | None) -> np.ndarray:
-        """Run the control step's substeps on ``ids`` (None: all); read the state the last substep starts
-        from; return a mask of the worlds in which MuJoCo raised an error."""
-        b = self._batch
-        failed = np.zeros(self.num_envs, dtype=bool)
-        if self.n_substeps > 1:
-            failed |= self._batch_call(b.step, ids, self.n_substeps - 1)
-        self._read_state()
-        failed |= self._batch_call(b.step, ids, 1)
-        return failed
+    def _init_records(self) -> None:
+        """Buffers of the fields each step records (``Batch.rollout``), and full-size arrays for steps in
+        which only some worlds step."""
+        d, n, ns = self.worlds[0].data, self.num_envs, self.n_substeps
+        self._rec_out: dict[str, np.ndarray] = {}
+        self._full: dict[str, np.ndarray] = {}
+        for item in self._record_items:
+            field = np.asarray(getattr(d, item))
+            self._rec_out[item] = np.empty((n, ns, *field.shape), dtype=field.dtype)
+            self._full[item] = np.zeros((n, *field.shape), dtype=field.dtype)
+        self._cur: dict[str, np.ndarray] = dict(self._full)
 
-    def _batch_call(self, fn: Callable[..., None], ids: np.ndarray | None, nstep: int) -> np.ndarray:
-        failed = np.zeros(self.num_envs, dtype=bool)
+    def _physics(self, rows: np.ndarray | None) -> np.ndarray:
+        """Run the control step's substeps on the worlds ``rows`` (None: all) and point ``self._cur`` at
+        what the step observes: ``act``, ``qvel``, ``qpos`` at the start of the last substep, the other
+        recorded fields as the last substep computed them; return a mask of the worlds in which MuJoCo
+        raised an error.
+
+        One ``Batch.rollout`` call records the fields after every substep (a second ``step`` call between
+        the substeps costs each world another state load, 2-10 % of the physics). A rollout stops a world
+        whose warning counters rise, where ``mj_step`` goes on (and, after a divergence, resets it), so such
+        a world is run again from its starting state with ``mj_step`` on its task's own ``MjData``: the
+        same computation the batch does, so the result is ``mj_step``'s, bit for bit."""
+        b, n, ns = self._batch, self.num_envs, self.n_substeps
+        start_state, start_warnings = b.state.copy(), b.warning.copy()
+        failed = np.zeros(n, dtype=bool)
+        out = self._rec_out if rows is None else None
         try:
-            fn(ids, nstep)
+            rec = b.rollout(ns, record=self._record_items, ids=rows, out=out)
         except batch.SimulationError as exc:  # those worlds kept their state; they count as diverged
             failed[list(getattr(exc, "ids", []))] = True
+            rec = self._rec_out if out is not None else {k: v[rows] for k, v in self._rec_out.items()}
+        cur = self._cur
+        for item in self._record_items:
+            k = ns - 2 if item in _STATE_ITEMS else ns - 1
+            if k < 0:  # one substep: the state at its start is the step's starting state
+                value = self._state_of(start_state, item)
+            else:
+                value = rec[item][:, k]
+            if rows is None and k >= 0:
+                cur[item] = value  # a view of the record buffer
+            else:
+                full = self._full[item]
+                if value.shape[0] == n:
+                    full[...] = value
+                else:  # the stepped worlds' rows only
+                    full[rows] = value
+                cur[item] = full
+        rose = (b.warning[:, :, 1] != start_warnings[:, :, 1]).any(axis=1) & ~failed
+        if rows is not None:
+            rose &= rows
+        for i in np.flatnonzero(rose).tolist():
+            self._step_world_exactly(i, start_state[i], start_warnings[i])
+        self._read_state()
         return failed
+
+    def _state_of(self, state_rows: np.ndarray, item: str) -> np.ndarray:
+        """Field ``item`` of every world from a copy of the batch's state rows."""
+        view = self._state_views[item]
+        offset = (view.ctypes.data - self._batch.state.ctypes.data) // view.itemsize
+        return state_rows[:, offset : offset + view.shape[1]]
+
+    def _step_world_exactly(self, i: int, start: np.ndarray, warnings: np.ndarray) -> None:
+        """World ``i``'s control step with ``mj_step`` on its task's ``MjData``, from its starting state,
+        into ``self._cur`` and its batch row (see :meth:`_physics`)."""
+        w, b, cur = self.worlds[i], self._batch, self._cur
+        m, d = w.model, w.data
+        mujoco.mj_setState(m, d, np.ascontiguousarray(start), _STATE_SPEC)
+        d.warning.lastinfo[:] = warnings[:, 0]
+        d.warning.number[:] = warnings[:, 1]
+        if self.n_substeps > 1:
+            mujoco.mj_step(m, d, nstep=self.n_substeps - 1)
+        for item in _STATE_ITEMS:
+            cur[item][i] = getattr(d, item)
+        mujoco.mj_step(m, d)
+        for item in self._record_items:
+            if item not in _STATE_ITEMS:
+                cur[item][i] = getattr(d, item)
+        mujoco.mj_getState(m, d, b.state[i], _STATE_SPEC)
+        b.warning[i, :, 0] = d.warning.lastinfo
+        b.warning[i, :, 1] = d.warning.number
 
     def _read_state(self) -> None:
         """The observed parts of ``act``, ``qvel`` and ``qpos`` at the start of the last substep."""
-        obs, parts = self._obs_new, self._obs_parts
-        self._p_pa_new = self._act[:, self._p_act_adr].copy()
+        obs, parts, cur = self._obs_new, self._obs_parts, self._cur
+        qvel = cur["qvel"]
+        self._p_pa_new = cur["act"][:, self._p_act_adr].copy()
         obs[:, parts["chamber_pressure_fraction"]] = self._p_pa_new * self._inv_max_pressure
         vel = obs[:, parts["object_vel_m_s"]]
         dof = self._obj_dof
         if dof >= 0:
-            vel[:] = self._qvel[:, dof : dof + 3]
+            vel[:] = qvel[:, dof : dof + 3]
         if self._has_lift:
-            vel[:, 2] = vel[:, 2] - self._qvel[:, self._slide_dof]
-            obs[:, parts["mount_height_m"].start] = self._qpos[:, self._slide_qpos]
+            vel[:, 2] = vel[:, 2] - qvel[:, self._slide_dof]
+            obs[:, parts["mount_height_m"].start] = cur["qpos"][:, self._slide_qpos]
         obs[:, parts["object_vel_m_s"]] = vel
 
     def _after_step(
@@ -478,7 +546,7 @@ class SoftGripVectorEnv(VectorEnv):
         """Observation, info, reward, termination and divergence of every world (``rows``: the stepped
         worlds, None for all; the others' values are computed and left out)."""
         obs = self._obs_new
-        sensors = self._sensordata
+        sensors = self._cur["sensordata"]
         obs[:, self._obs_kinematics_slice] = sensors[:, self._kinematics_slice]
         normal = sensors[:, self._force_slice].reshape(self.num_envs, self.n_fingers, CONTACT_SLOTS, 3)[..., 0]
         forces = _row_sum(normal)
@@ -576,7 +644,7 @@ class StaticBallVectorEnv(SoftGripVectorEnv):
         self._stress = p._stress
 
     def _task_info(self, info: dict[str, np.ndarray]) -> None:
-        v = self._sensordata[:, self._net_idx]  # (n, fingers, 3)
+        v = self._cur["sensordata"][:, self._net_idx]  # (n, fingers, 3)
         x, y, z = v[..., 0], v[..., 1], v[..., 2]
         net = np.sqrt(x * x + y * y + z * z)
         info["contact_force_net_n"] = net
@@ -593,7 +661,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
     def _init_task_arrays(self) -> None:
         p = self.worlds[0]
         assert isinstance(p, LiftingBallEnv)
-        n, b = self.num_envs, self._batch
+        n = self.num_envs
         self._mount_target_m = np.zeros(n)
         self._hold_steps = np.zeros(n, dtype=np.int64)
         self._height_m = np.zeros(n)
@@ -603,13 +671,14 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         self._plate_top_m = np.full(n, p._plate_top_m)
         self._target_force = np.full(n, p.target_force_n)
         self._obj_body, self._obj_geom = p._obj_body, p._obj_geom
-        self._geom_xpos, self._geom_xmat = b.bind("geom_xpos"), b.bind("geom_xmat")
+        self._record_items += ["geom_xpos", "geom_xmat"]
         g = self._obj_geom
         if int(p.model.geom_sameframe[g]) == int(mujoco.mjtSameFrame.mjSAMEFRAME_BODY):
-            # the geom's frame is its body's: MuJoCo copies the body's xpos into geom_xpos, one output less
-            self._obj_xy = self._geom_xpos[:, g, :2]
+            # the geom's frame is its body's: MuJoCo copies the body's xpos into geom_xpos, one field less
+            self._obj_xy_field, self._obj_xy_index = "geom_xpos", g
         else:
-            self._obj_xy = b.bind("xpos")[:, self._obj_body, :2]
+            self._record_items.append("xpos")
+            self._obj_xy_field, self._obj_xy_index = "xpos", self._obj_body
         self._obj_type = np.full(n, p._obj_shape[0])
         self._obj_size = np.tile(np.asarray(p._obj_shape[1]), (n, 1))
 
@@ -642,7 +711,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
 
     def _object_height_m(self) -> np.ndarray:
         """Height of each world's object's lowest point above its base plate (m)."""
-        z = self._geom_xpos[:, self._obj_geom, 2]
+        z = self._cur["geom_xpos"][:, self._obj_geom, 2]
         return z - self._below_centre_m() - self._plate_top_m
 
     def _below_centre_m(self) -> np.ndarray:
@@ -665,7 +734,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         return np.where(self._hold_new >= self._hold_needed, 1.0, 0.0)
 
     def _terminated(self) -> np.ndarray:
-        xy = self._obj_xy
+        xy = self._cur[self._obj_xy_field][:, self._obj_xy_index, :2]
         outside = np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1])) > self._plate_half_size_m
         return (self._height_new < -lifting_ball.LOST_DROP_M) | outside
 
@@ -695,7 +764,7 @@ class GraspVectorEnv(LiftingBallVectorEnv):
         """How far each world's object's lowest point lies below its centre (m)
         (:func:`softgrip_env.envs.objects.lowest_point_below_centre_m`, per shape)."""
         size, kind = self._obj_size, self._obj_type
-        xmat = self._geom_xmat[:, self._obj_geom]
+        xmat = self._cur["geom_xmat"][:, self._obj_geom]
         zx, zy, zz = xmat[:, 6], xmat[:, 7], xmat[:, 8]
         cylinder = size[:, 0] * np.sqrt(np.maximum(0.0, 1.0 - zz * zz)) + size[:, 1] * np.abs(zz)
         box = size[:, 0] * np.abs(zx) + size[:, 1] * np.abs(zy) + size[:, 2] * np.abs(zz)

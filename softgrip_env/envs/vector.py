@@ -11,14 +11,18 @@ the trajectory of a single env ``gym.make(id)`` reset with seed ``seed + i`` ins
 
 What is batched, and what is not
 --------------------------------
-* **Physics**: every step of every world goes through the batch. Each control step is two batch
-  calls, ``n_substeps - 1`` substeps and then the last one, so that the observation is of the
-  same instant as the single env's (the start of the last substep: the state rows between the two
-  calls give ``act``, ``qvel`` and ``qpos``; the outputs ``sensordata``, ``geom_xpos`` and
-  ``geom_xmat`` after the second call are of the start of the last substep, as after ``mj_step``).
-  The batch API loads each row into an ``MjData`` with ``mj_setState`` (``mjSTATE_INTEGRATION``, warm
-  start included) and steps it with ``mj_step``, so its results are those of a loop of ``mj_step``
-  over one ``MjData`` per world, at any thread count.
+* **Physics**: every step of every world goes through the batch, one ``Batch.rollout`` call of
+  ``n_substeps`` substeps per control step that records the observed fields after each substep, so
+  that the observation is of the single env's instant (the start of the last substep): ``act``,
+  ``qvel`` and ``qpos`` as they were after substep ``n_substeps - 1``, and ``sensordata``,
+  ``geom_xpos`` and ``geom_xmat`` as the last substep computed them (as after ``mj_step``). The batch
+  API loads each row into an ``MjData`` with ``mj_setState`` (``mjSTATE_INTEGRATION``, warm start
+  included) and steps it with ``mj_step``, so its results are those of a loop of ``mj_step`` over one
+  ``MjData`` per world, at any thread count (MuJoCo's documented guarantee; the tests find it so, to
+  the last bit, against single envs and across 1 and 2 threads). One difference is handled: a
+  rollout stops a world whose warning counters rise, where ``mj_step`` goes on (and resets the data
+  after a divergence); such a world, rare, is stepped again from its starting state with ``mj_step``
+  on its own task's ``MjData`` and written back to its row.
 * **Step logic** (actions to controls, the mount's speed command, observation, reward terms,
   success counter, termination, divergence, time limit, info): array operations over the worlds,
   written in the same floating-point order as the single task's Python arithmetic (which is what

@@ -14,8 +14,8 @@ What is batched, and what is not
 * **Physics**: every step of every world goes through the batch, one ``Batch.rollout`` call of
   ``n_substeps`` substeps per control step that records the observed fields after each substep, so
   that the observation is of the single env's instant (the start of the last substep): ``act``,
-  ``qvel`` and ``qpos`` as they were after substep ``n_substeps - 1``, and ``sensordata``,
-  ``geom_xpos`` and ``geom_xmat`` as the last substep computed them (as after ``mj_step``). The batch
+  ``qvel`` and ``qpos`` as they were after substep ``n_substeps - 1``, and ``sensordata`` and the
+  object's pose (``xpos``, Grasp also ``xmat``) as the last substep computed them (as after ``mj_step``). The batch
   API loads each row into an ``MjData`` with ``mj_setState`` (``mjSTATE_INTEGRATION``, warm start
   included) and steps it with ``mj_step``, so its results are those of a loop of ``mj_step`` over one
   ``MjData`` per world, at any thread count (MuJoCo's documented guarantee; the tests find it so, to
@@ -675,14 +675,14 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         self._plate_top_m = np.full(n, p._plate_top_m)
         self._target_force = np.full(n, p.target_force_n)
         self._obj_body, self._obj_geom = p._obj_body, p._obj_geom
-        self._record_items += ["geom_xpos", "geom_xmat"]
         g = self._obj_geom
         if int(p.model.geom_sameframe[g]) == int(mujoco.mjtSameFrame.mjSAMEFRAME_BODY):
-            # the geom's frame is its body's: MuJoCo copies the body's xpos into geom_xpos, one field less
-            self._obj_xy_field, self._obj_xy_index = "geom_xpos", g
+            # the geom's frame is its body's: MuJoCo copies the body's xpos and xmat into the geom's, so the
+            # (shorter) body fields give the same numbers
+            (self._pos_field, self._mat_field), self._frame_index = ("xpos", "xmat"), self._obj_body
         else:
-            self._record_items.append("xpos")
-            self._obj_xy_field, self._obj_xy_index = "xpos", self._obj_body
+            (self._pos_field, self._mat_field), self._frame_index = ("geom_xpos", "geom_xmat"), g
+        self._record_items.append(self._pos_field)  # the object's position (height, footprint)
         self._obj_type = np.full(n, p._obj_shape[0])
         self._obj_size = np.tile(np.asarray(p._obj_shape[1]), (n, 1))
 
@@ -715,7 +715,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
 
     def _object_height_m(self) -> np.ndarray:
         """Height of each world's object's lowest point above its base plate (m)."""
-        z = self._cur["geom_xpos"][:, self._obj_geom, 2]
+        z = self._cur[self._pos_field][:, self._frame_index, 2]
         return z - self._below_centre_m() - self._plate_top_m
 
     def _below_centre_m(self) -> np.ndarray:
@@ -738,7 +738,7 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         return np.where(self._hold_new >= self._hold_needed, 1.0, 0.0)
 
     def _terminated(self) -> np.ndarray:
-        xy = self._cur[self._obj_xy_field][:, self._obj_xy_index, :2]
+        xy = self._cur[self._pos_field][:, self._frame_index, :2]
         outside = np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1])) > self._plate_half_size_m
         return (self._height_new < -lifting_ball.LOST_DROP_M) | outside
 
@@ -752,6 +752,7 @@ class GraspVectorEnv(LiftingBallVectorEnv):
 
     def _init_task_arrays(self) -> None:
         super()._init_task_arrays()
+        self._record_items.append(self._mat_field)  # the object's orientation: boxes and cylinders tilt
         self._episode_info: dict[str, Any] = {}  # the per-episode keys, stacked as Gymnasium stacks them
 
     def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
@@ -768,7 +769,7 @@ class GraspVectorEnv(LiftingBallVectorEnv):
         """How far each world's object's lowest point lies below its centre (m)
         (:func:`softgrip_env.envs.objects.lowest_point_below_centre_m`, per shape)."""
         size, kind = self._obj_size, self._obj_type
-        xmat = self._cur["geom_xmat"][:, self._obj_geom]
+        xmat = self._cur[self._mat_field][:, self._frame_index]
         zx, zy, zz = xmat[:, 6], xmat[:, 7], xmat[:, 8]
         cylinder = size[:, 0] * np.sqrt(np.maximum(0.0, 1.0 - zz * zz)) + size[:, 1] * np.abs(zz)
         box = size[:, 0] * np.abs(zx) + size[:, 1] * np.abs(zy) + size[:, 2] * np.abs(zz)

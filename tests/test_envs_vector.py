@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -195,10 +197,11 @@ def test_results_do_not_depend_on_the_thread_count():
 # ---------------------------------------------------------------------------------------- Gymnasium's API
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_vector_api_spaces_metadata_and_determinism(env_id):
-    """What Gymnasium asks of a vector env: batched spaces of the single env's, ``autoreset_mode``
-    NEXT_STEP in the metadata, reset and step outputs of the declared shapes and dtypes inside the
-    observation space, the same seed giving the same reset, fresh arrays on every call, and make_vec's
-    default mode being this native env (the spec carries it)."""
+    """What Gymnasium asks of a vector env (it has no ``check_env`` for vector envs; these are its
+    checks' vector counterparts): batched spaces of the single env's, ``autoreset_mode`` NEXT_STEP in
+    the metadata (which Gymnasium's vector observation wrappers check), reset and step outputs of the
+    declared shapes and dtypes inside the observation space, the same seed giving the same reset,
+    fresh arrays on every call, and make_vec's default mode being this native env (the spec carries it)."""
     single = gym.make(env_id)
     envs = gym.make_vec(env_id, num_envs=2)
     assert isinstance(envs.unwrapped, SoftGripVectorEnv)
@@ -218,6 +221,10 @@ def test_vector_api_spaces_metadata_and_determinism(env_id):
     assert reward.shape == (2,) and reward.dtype == np.float64
     assert terminated.dtype == np.bool_ and truncated.dtype == np.bool_
     assert all(info[f"_{k}"].all() for k in info if not k.startswith("_"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # Gymnasium's observation wrappers warn without autoreset_mode
+        wrapped = gym.wrappers.vector.TransformObservation(envs, lambda o: 2.0 * o, envs.observation_space)
+    assert np.array_equal(wrapped.reset(seed=4)[0], 2.0 * obs)
     single.close()
     envs.close()
 

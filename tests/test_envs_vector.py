@@ -28,7 +28,9 @@ def _actions(space: gym.spaces.Box, n: int, seed: int) -> np.ndarray:
 
 
 def _pair(env_id: str, n: int = N_WORLDS, **kwargs):
-    single = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, max_episode_steps=EPISODE_STEPS) for _ in range(n)])
+    single = gym.vector.SyncVectorEnv(
+        [lambda: gym.make(env_id, max_episode_steps=EPISODE_STEPS, **kwargs) for _ in range(n)]
+    )
     batched = gym.make_vec(
         env_id, num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=EPISODE_STEPS, **kwargs
     )
@@ -78,6 +80,26 @@ def test_batched_vector_env_follows_single_envs_bit_for_bit_across_autoresets(en
     ends, force = _run_both(single, batched, _actions(single.action_space, N_STEPS, seed=3))
     assert ends == N_WORLDS * (N_STEPS // EPISODE_STEPS)  # the time limit ended every episode: autoresets ran
     assert force > 0.05  # the fingers pressed on the object (N): contact forces were compared, not zeros
+    single.close()
+    batched.close()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        # per-world finger factors, drawn at each reset into each world's own model
+        ("SoftGrip/Grasp-v0", {"randomize_stiffness": True, "randomize_actuation": True}),
+        # one physics substep per control step: the observed state is the step's starting state
+        ("SoftGrip/StaticBall-v0", {"ctrl_dt_s": 0.01}),
+    ],
+)
+def test_batched_variants_follow_single_envs_bit_for_bit(env_id, kwargs):
+    """The same identity (no tolerance, as above) for randomised Grasp fingers and for a control period of
+    one physics step, over 90 steps (two autoresets per world)."""
+    single, batched = _pair(env_id, **kwargs)
+    ends, force = _run_both(single, batched, _actions(single.action_space, 90, seed=4))
+    assert ends == N_WORLDS * (90 // EPISODE_STEPS)
+    assert force > 0.05  # N: the fingers pressed on the object
     single.close()
     batched.close()
 

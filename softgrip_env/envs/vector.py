@@ -31,8 +31,12 @@ What is batched, and what is not
 * **Resets** run the single task's own ``reset`` on that world's task object (one per world, deep
   copies of one constructed task, so construction costs one compile), which draws from that
   world's RNG exactly as the single env does, and its resulting integration state is written into
-  the world's batch row. A reset is once per episode (200-400 steps), so this per-world Python is
-  a small share; it keeps the reset distribution, including Grasp's, in one place.
+  the world's batch row. A reset is once per episode (200-400 steps): about 0.4 ms per world for
+  StaticBall and LiftingBall (a fraction of a percent of an episode's stepping), but about 13 ms for
+  Grasp, whose graspable-range probes are scratch simulations of their own (a 1 s blocked closure),
+  about a tenth of a Grasp episode's time at N = 64 (measured on a loaded 2-core machine); running
+  those probes for all resetting worlds in one batch is the next step if it matters. Keeping the
+  reset in the task keeps its distribution in one place.
 * **Grasp** draws a new object (and, if enabled, new finger factors) at every reset, which edits
   that world's ``MjModel`` in place (geom type and size, mass, friction, gains; ``mj_setConst``)
   and runs the graspable-range probe simulations on that world's own scratch ``MjData``. Each world

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from softgrip_env.fem.sweep import CSV_COLUMNS
+from softgrip_env.provenance import read_provenance
 
 SWEEPS = Path(__file__).resolve().parents[1] / "calibration" / "fem_sweeps"
 FILES = {"free": "free.csv", 30: "ball_rs30.csv", 35: "ball_rs35.csv", 40: "ball_rs40.csv"}
@@ -57,8 +58,9 @@ def test_shipped_sweep_has_a_provenance_sidecar_with_relative_paths_only(key):
     assert meta["mesh"]["level"] == "default"
     assert meta["mesh"]["n_dofs"] > 10_000
     assert meta["solver"]["linear"]
-    assert meta["git"]["commit"]
-    assert meta["versions"]["scikit-fem"]
+    record = read_provenance(meta)  # the sidecar format 1 (nested "git") and 2 (flat record) alike
+    assert record["git_commit"]
+    assert record["versions"]["scikit-fem"]
     text = path.read_text()
     assert '"/' not in text and ":\\\\" not in text
 

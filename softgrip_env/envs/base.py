@@ -741,6 +741,15 @@ object has fallen off the plate (its position and speed are then clipped to them
 OBSERVATION_BOUNDS: dict[str, tuple[float, float]] = {t.name: t.bounds for t in OBSERVATION_TERMS}
 """Bounds of each observation part, in its unit (the Box's low and high), from :data:`OBSERVATION_TERMS`."""
 
+TASK_OBSERVATION_TERMS: tuple[ObservationTerm, ...] = (
+    ObservationTerm(
+        "stress_limit_fraction", 0, 2, (0.0, 10.0), "surrogate stresses over the episode's limits (StressAwareGrasp)"
+    ),
+)
+"""Observation parts that only some tasks append after :data:`OBSERVATION_TERMS` (their
+``_observation_terms`` adds them); their bounds join :data:`OBSERVATION_BOUNDS`."""
+OBSERVATION_BOUNDS.update({t.name: t.bounds for t in TASK_OBSERVATION_TERMS})
+
 
 def _timing(ctrl_dt_s: float, sim_dt_s: float | None, finger_model: str) -> tuple[float, float, int]:
     """Validate the control period and physics step (s); return them with the substep count.

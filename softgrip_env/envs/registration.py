@@ -22,6 +22,14 @@ _TASKS: tuple[tuple[str, str, int, dict[str, Any]], ...] = (
     ("Grasp-v0", "softgrip_env.envs.grasp:GraspEnv", 400, {}),
 )
 
+# Tasks with headroom (issue 14): objects drawn near the grip limit (softgrip_env/envs/near_limit.py),
+# on which the open-loop 60 kPa ramp-then-lift succeeds on fewer than half of the episodes.
+_TASKS += (
+    ("PickPlace-v0", "softgrip_env.envs.pick_place:PickPlaceEnv", 400, {}),
+    ("StressAwareGrasp-v0", "softgrip_env.envs.stress_aware_grasp:StressAwareGraspEnv", 400, {}),
+    ("DisturbedLift-v0", "softgrip_env.envs.disturbed_lift:DisturbedLiftEnv", 400, {}),
+)
+
 ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
 
 

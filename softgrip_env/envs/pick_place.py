@@ -1,0 +1,246 @@
+"""PickPlace-v0: a goal-conditioned task: pick up an object drawn near the grip limit and hold it at a
+goal point drawn per episode; dict observation and a batched ``compute_reward`` for hindsight relabelling."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
+
+DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"distance": 1.0, "reached": 1.0, "grip": 0.5, "pressure": 0.1}
+"""Weights of the PickPlace reward terms (dimensionless)."""
+
+GOAL_LIFT_RANGE_M = (0.010, 0.050)
+"""The goal lies this far above the object's starting centre, drawn uniformly (m): within the
+mount's 60 mm travel, with 10 mm to spare for the object slipping in the grip."""
+GOAL_TOLERANCE_M = 0.005
+"""The object's centre counts as at the goal within this distance (m): an eighth of the goal range,
+five times the slip of a well-held object during a lift (about 1 mm, see `NearLimitGraspEnv`)."""
+DISTANCE_SCALE_M = 0.040
+"""The distance cost is the goal distance over this length (m): the span of the goal heights."""
+GOAL_BOUND_M = 1.0
+"""Bounds of the goal boxes (m): beyond any reachable position, so only a lost object could leave them."""
+
+
+def goal_distance_m(achieved_goal_m: np.ndarray, desired_goal_m: np.ndarray) -> np.ndarray:
+    """Euclidean distance between goals (m): shape ``(...)`` for inputs of shape ``(..., 3)``.
+
+    One expression for one goal pair and for a batch, so both give the same bits.
+    """
+    diff = np.asarray(achieved_goal_m, dtype=np.float64) - np.asarray(desired_goal_m, dtype=np.float64)
+    return np.sqrt(np.sum(diff * diff, axis=-1))
+
+
+class PickPlaceEnv(NearLimitGraspEnv):
+    """Pick up an object drawn near the grip limit and hold its centre at a goal point above where it stood.
+
+    ## Description
+    A goal-conditioned task in the style of Gymnasium-Robotics' Fetch tasks: the observation is a
+    dict with the flat observation, the achieved goal (where the object's centre is) and the
+    desired goal (where it should be), and `compute_reward(achieved_goal, desired_goal, info)`
+    recomputes the reward for any goal, one transition or a batch, as hindsight experience replay
+    (stable-baselines3's `HerReplayBuffer`) calls it. The gripper's mount slides vertically only,
+    so the goal is a point 10-50 mm above the object's starting centre (a "place" in the air); it
+    is a 3-D point so goal-conditioned agents take it unchanged. The objects are those of
+    `NearLimitGraspEnv` (Grasp-v0's shapes, their weight a drawn 30-80 % of the grip's friction
+    capacity at p_max), so a fast lift can shake them loose. An open-loop lift to a fixed height
+    meets only the goals near that height; a policy must read the goal.
+
+    ## Action Space
+    As `Grasp-v0`: `Box(-1, 1, (4,), float32)`.
+
+    | Num | Action | Min | Max | Type (Unit) |
+    |-----|--------|-----|-----|-------------|
+    | 0-2 | chamber pressure command of finger i | -1 | 1 | pressure, linear over [0, p_max] (Pa) |
+    | 3 | mount vertical speed command | -1 | 1 | velocity, linear over [-v, v] (m/s) |
+
+    ## Observation Space
+    `Dict(observation: Box(low, high, (26,), float64), achieved_goal: Box(-1, 1, (3,), float64),
+    desired_goal: Box(-1, 1, (3,), float64))`, all of one instant (the start of the step's last
+    physics substep). `observation` is `Grasp-v0`'s, relative to the gripper frame (bounds per part
+    in `base.OBSERVATION_BOUNDS`); the goals are in the gripper frame at the mount's start (fixed in
+    the world: `object_pos_m` plus the mount height).
+
+    | Part | Size | Observation | Type (Unit) |
+    |------|------|-------------|-------------|
+    | `chamber_pressure_fraction` | 3 | filtered chamber pressure of each finger over p_max | dimensionless (0-1) |
+    | `bend_angle_rad` | 3 | bend of each finger (its bend tendon's length) | angle (rad) |
+    | `tip_pos_m` | 9 | tip material point of each finger (x, y, z per finger) | position (m) |
+    | `object_pos_m` | 3 | object centre | position (m) |
+    | `object_vel_m_s` | 3 | object velocity relative to the mount | velocity (m/s) |
+    | `contact_force_n` | 3 | normal contact force of each finger on the object | force (N) |
+    | `mount_height_m` | 1 | mount height above its start | position (m) |
+    | `mount_target_m` | 1 | the mount's target height (the integrated speed command) | position (m) |
+    | `achieved_goal` | 3 | object centre, in the gripper frame at the mount's start | position (m) |
+    | `desired_goal` | 3 | goal point, same frame | position (m) |
+
+    ## Rewards
+    `reward = reward_distance + reward_reached + reward_grip + reward_pressure` (signed, weighted,
+    in `info`); `compute_reward` gives the same value from the goals and `info`:
+    - `distance` (cost, 1.0): the distance between the goals over 40 mm.
+    - `reached` (1.0): 1 while the distance is under 5 mm, else 0.
+    - `grip` (0.5): as `Grasp-v0` (independent of the goal: `compute_reward` takes it from `info`).
+    - `pressure` (cost, 0.1): mean pressure command over p_max (from `info` too).
+    `reward_weights={"distance": 0, "grip": 0, "pressure": 0}` gives a sparse reward.
+
+    ## Starting State
+    As `NearLimitGraspEnv` (Grasp-v0's objects at a drawn load fraction), then the goal: the
+    object's starting centre raised by a height drawn uniformly in 10-50 mm.
+
+    ## Episode End
+    Success (`info["is_success"]`) means the object's centre has stayed within 5 mm of the goal for
+    the last 1 s (`info["hold_time_s"]`). The episode does not end on success. Terminated when the
+    object is lost (as `Grasp-v0`); truncated after 400 steps (8 s) or when the simulation diverges.
+
+    ## Info
+    `Grasp-v0`'s keys (`hold_time_s` is the time within the goal tolerance), `load_fraction`, and
+    `goal_distance_m` (m).
+
+    ## Arguments
+    Those of `Grasp-v0`, `load_fraction_range` ((0.3, 0.8), dimensionless), and:
+    - `goal_lift_range_m` ((0.010, 0.050), m): where the goal's height above the start is drawn.
+
+    ## Version History
+    - v0: initial version (issue 14: tasks with headroom).
+    """
+
+    DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
+    GOAL_TERMS: ClassVar[tuple[str, ...]] = ("distance", "reached")
+    """The terms computed from the goals; ``compute_reward`` takes the others from ``info``."""
+
+    def __init__(self, *, goal_lift_range_m: tuple[float, float] = GOAL_LIFT_RANGE_M, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        hi_m = float(self._lift_range_m[1])
+        self.goal_lift_range_m = check_range("goal_lift_range_m", goal_lift_range_m, 0.0, hi_m, "m")
+        self.flat_observation_space = self.observation_space
+        goal_box = spaces.Box(-GOAL_BOUND_M, GOAL_BOUND_M, shape=(3,), dtype=np.float64)
+        self.observation_space = spaces.Dict(
+            {"observation": self.flat_observation_space, "achieved_goal": goal_box, "desired_goal": goal_box}
+        )
+        self._goal_m = np.zeros(3)
+        self._achieved_m = np.zeros(3)
+        self._distance_m = 0.0
+        self._goal_lift_m = 0.0
+        self._last_goal_obs: dict[str, np.ndarray] = {}
+
+    def _make_views(self) -> None:
+        super()._make_views()
+        parts = self.split_observation(self._obs)
+        self._o_object_pos = parts["object_pos_m"]
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:  # type: ignore[override]
+        flat, info = super().reset(seed=seed, options=options)
+        return self._goal_observation(flat), info
+
+    def step(  # type: ignore[override]
+        self, action: np.ndarray
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        flat, reward, terminated, truncated, info = super().step(action)
+        if info["sim_unstable"]:
+            return {k: v.copy() for k, v in self._last_goal_obs.items()}, reward, terminated, truncated, info
+        return self._goal_observation(flat), reward, terminated, truncated, info
+
+    def compute_reward(
+        self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Mapping[str, Any] | Sequence[Mapping[str, Any]]
+    ) -> float | np.ndarray:
+        """The reward for goals other than the episode's, as hindsight relabelling asks for it.
+
+        Args:
+            achieved_goal: achieved goal(s), shape (3,) or (batch, 3) (m).
+            desired_goal: desired goal(s), the same shape (m).
+            info: the step's ``info`` (one transition), or a sequence / array of them (a batch).
+
+        Returns:
+            A float for one transition, an array of shape (batch,) for a batch; the step's reward
+            when given the step's own goals and info.
+        """
+        distance_m = goal_distance_m(achieved_goal, desired_goal)
+        batch = distance_m.ndim > 0
+        reward = np.zeros(distance_m.shape) if batch else 0.0
+        for key, weight, sign, _ in self._terms:
+            term = key.removeprefix("reward_")
+            if term in self.GOAL_TERMS:
+                value = sign * weight * self._goal_term(term, distance_m)
+            elif batch:
+                value = np.array([float(i[key]) for i in np.asarray(info, dtype=object).ravel()])
+            else:
+                value = float(info[key])  # type: ignore[call-overload]
+            reward = reward + value
+        return reward if batch else float(reward)
+
+    @staticmethod
+    def _goal_term(term: str, distance_m: np.ndarray) -> Any:
+        """The unweighted goal term ``term`` for goal distances ``distance_m`` (m)."""
+        if term == "distance":
+            return distance_m / DISTANCE_SCALE_M
+        return (distance_m < GOAL_TOLERANCE_M).astype(np.float64)
+
+    def split_observation(self, observation: Any) -> dict[str, np.ndarray]:
+        """The named parts of an observation: the flat one's parts, and the goals of a dict one."""
+        if isinstance(observation, Mapping):
+            parts = super().split_observation(observation["observation"])
+            parts.update(achieved_goal=observation["achieved_goal"], desired_goal=observation["desired_goal"])
+            return parts
+        return super().split_observation(observation)
+
+    def _goal_observation(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        obs = {"observation": flat, "achieved_goal": self._achieved_m.copy(), "desired_goal": self._goal_m.copy()}
+        self._last_goal_obs = {k: v.copy() for k, v in obs.items()}
+        return obs
+
+    # ------------------------------------------------------------------ hooks
+    def _reset_task(self, options: dict[str, Any]) -> None:
+        super()._reset_task(options)
+        lift_m = float(self.np_random.uniform(*self.goal_lift_range_m))
+        self._goal_lift_m = lift_m
+
+    def _after_physics(self, reset: bool) -> None:
+        steps = self._hold_steps
+        super()._after_physics(reset)
+        # the object centre relative to the mount at its start: fixed in the world, as the goal
+        self._achieved_m[:] = self._o_object_pos
+        self._achieved_m[2] += self._o_mount.item(0)
+        if reset:
+            self._goal_m[:] = self._achieved_m
+            self._goal_m[2] += self._goal_lift_m
+        self._distance_m = float(goal_distance_m(self._achieved_m, self._goal_m))
+        within = self._distance_m < GOAL_TOLERANCE_M
+        self._hold_steps = 0 if reset or not within else steps + 1
+
+    def _task_info(self, info: dict[str, Any]) -> None:
+        super()._task_info(info)
+        info["goal_distance_m"] = self._distance_m
+
+    def _task_state(self) -> dict[str, Any]:
+        state = super()._task_state()
+        state.update(
+            goal_m=self._goal_m,
+            goal_lift_m=self._goal_lift_m,
+            achieved_m=self._achieved_m,
+            distance_m=self._distance_m,
+            last_goal_obs=self._last_goal_obs,
+        )
+        return state
+
+    def _set_task_state(self, task: dict[str, Any]) -> None:
+        super()._set_task_state(task)
+        self._goal_m[:], self._achieved_m[:] = task["goal_m"], task["achieved_m"]
+        self._goal_lift_m, self._distance_m = task["goal_lift_m"], task["distance_m"]
+        self._last_goal_obs = task["last_goal_obs"]
+
+    # ------------------------------------------------------------------ reward terms (unweighted)
+    def _cost_distance(self) -> float:
+        return float(self._goal_term("distance", np.float64(self._distance_m)))
+
+    def _reward_reached(self) -> float:
+        return float(self._goal_term("reached", np.float64(self._distance_m)))
+
+
+__all__ = ["DEFAULT_REWARD_WEIGHTS", "GOAL_TOLERANCE_M", "PickPlaceEnv", "goal_distance_m"]

@@ -1,4 +1,4 @@
-"""DisturbedLift-v0: lift an object drawn near the grip limit and keep it up while the mount is shaken."""
+"""DisturbedLift-v0: lift an object drawn near the grip limit; have it held after impulses have jerked the mount."""
 
 from __future__ import annotations
 
@@ -6,28 +6,37 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS, SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
+from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS, SUCCESS_HOLD_S
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 
-SHAKE_AMPLITUDE_RANGE_M = (0.002, 0.006)
-"""Amplitude of the mount's vertical shaking, drawn uniformly per episode (m)."""
-SHAKE_FREQUENCY_RANGE_HZ = (3.0, 6.0)
-"""Its frequency, drawn uniformly per episode (Hz): peak accelerations of 0.07-0.87 g over the ranges."""
-SHAKE_DURATION_S = 2.0
-"""How long the mount shakes (s), from the first step the object is 20 mm up."""
+DEFAULT_LOAD_FRACTION_RANGE = (0.2, 0.6)
+"""Object weight over the grip's friction capacity at p_max (dimensionless): most of these objects
+are lifted by the open-loop ramp-then-lift when nothing disturbs it (``NearLimitGraspEnv``)."""
+IMPULSE_HEIGHT_RANGE_M = (0.005, 0.010)
+"""How far each impulse jerks the mount's servo target up, drawn uniformly per episode (m)."""
+IMPULSE_RATE_RANGE_HZ = (2.0, 4.0)
+"""Impulses per second during the disturbance, drawn uniformly per episode (Hz)."""
+DISTURBANCE_START_RANGE_S = (2.0, 4.5)
+"""When the disturbance begins, drawn uniformly per episode (s after reset): within the hold of a
+lift that starts 1.5 s after reset (the open-loop ramp-then-lift holds from 2.25 s on)."""
+DISTURBANCE_DURATION_S = 1.5
+"""How long the disturbance lasts (s): 3-6 impulses."""
 
 
 class DisturbedLiftEnv(NearLimitGraspEnv):
-    """Lift an object drawn near the grip limit 20 mm and keep it up while the mount is shaken vertically.
+    """Lift an object drawn near the grip limit 20 mm and have it held there once the mount's impulses are over.
 
     ## Description
-    `Grasp-v0`'s lift with `NearLimitGraspEnv`'s objects (their weight a drawn 30-80 % of the grip's
-    friction capacity at p_max) and a disturbance during the hold: from the first step the object's
-    lowest point is 20 mm above the base plate, the mount's position servo is driven for 2 s with
-    the policy's target plus a vertical sine of an amplitude (2-6 mm) and frequency (3-6 Hz) drawn
-    per episode, as an arm carrying the gripper would shake it. The shaking's accelerations add
-    to gravity, so the grip slips at its peaks; a grip that holds the object still can lose it, and
-    a policy needs margin (a higher lift, a lift that does not already load the grip to its limit).
+    `Grasp-v0`'s lift with `NearLimitGraspEnv`'s objects (their weight a drawn 20-60 % of the grip's
+    friction capacity at p_max) and a disturbance, as an arm carrying the gripper would give it:
+    for 1.5 s from a time drawn per episode (2-4.5 s after reset, within the hold of a lift that
+    starts at 1.5 s), the mount's position servo is jerked up by impulses: at a rate of 2-4 per
+    second, for one control step each, its target is raised by 5-10 mm (both drawn per episode).
+    The mount follows within a few milliseconds, and an object held near the grip limit slips out
+    of the fingers under the accelerations. The impulses show in the observation
+    (`mount_height_m` jumps above `mount_target_m`); a policy that waits them out with the object
+    on the plate (the mount at the bottom of its slide, where they jerk it a few millimetres), or
+    grips with margin, keeps the object; the open-loop lift holds it up through them.
 
     ## Action Space
     As `Grasp-v0`: `Box(-1, 1, (4,), float32)`.
@@ -37,9 +46,8 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     | 0-2 | chamber pressure command of finger i | -1 | 1 | pressure, linear over [0, p_max] (Pa) |
     | 3 | mount vertical speed command | -1 | 1 | velocity, linear over [-v, v] (m/s) |
 
-    The shaking is added to the servo's target (and kept in the slide's 0-60 mm range); the
-    observation's `mount_target_m` stays the policy's own integrated command, and `mount_height_m`
-    shows the shaking.
+    The impulses are added to the servo's target (kept in the slide's 0-60 mm range); the
+    observation's `mount_target_m` stays the policy's own integrated command.
 
     ## Observation Space
     `Box(low, high, (26,), float64)` as `Grasp-v0`, all of one instant (the start of the step's last
@@ -61,24 +69,26 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     `info["reward_<term>"]`, summing to the reward; `held` follows this task's success rule.
 
     ## Starting State
-    As `NearLimitGraspEnv` (Grasp-v0's objects at a drawn load fraction), then the shaking's
-    amplitude and frequency, uniformly in 2-6 mm and 3-6 Hz, and its phase, uniformly in [0, 2 pi).
+    As `NearLimitGraspEnv` (Grasp-v0's objects at a drawn load fraction), then the disturbance:
+    its start uniformly in 2-4.5 s, the impulse height uniformly in 5-10 mm, the impulse rate
+    uniformly in 2-4 Hz (the first impulse at the start).
 
     ## Episode End
-    Success (`info["is_success"]`) means the object's lowest point has stayed at least 20 mm above
-    the base plate from the start of the shaking through its 2 s and 1 s beyond
-    (`info["hold_time_s"]` >= 3 s): a drop below 20 mm during the shaking cannot be made good. The
-    episode does not end on success. Terminated when the object is lost (as `Grasp-v0`); truncated
-    after 400 steps (8 s) or when the simulation diverges.
+    Success (`info["is_success"]`) means the disturbance has ended at least 1 s ago and the
+    object's lowest point has stayed at least 20 mm above the base plate for the last 1 s
+    (`info["hold_time_s"]`): the object is held after the disturbance, whether it was up or on the
+    plate during it. The episode does not end on success. Terminated when the object is lost (as
+    `Grasp-v0`); truncated after 400 steps (8 s) or when the simulation diverges.
 
     ## Info
-    `Grasp-v0`'s keys, `load_fraction`, and `shake_amplitude_m` (m), `shake_frequency_hz` (Hz),
-    `shaking` (bool: the mount is being shaken this step), `shake_time_s` (s since the shaking
-    began; 0 before).
+    `Grasp-v0`'s keys, `load_fraction`, and `impulse_height_m` (m), `impulse_rate_hz` (Hz),
+    `disturbance_start_s`, `disturbance_end_s` (s after reset), `impulse` (bool: this step's servo
+    target carries an impulse).
 
     ## Arguments
-    Those of `Grasp-v0`, `load_fraction_range` ((0.3, 0.8), dimensionless), and:
-    - `shake_amplitude_range_m` ((0.002, 0.006), m), `shake_frequency_range_hz` ((3, 6), Hz).
+    Those of `Grasp-v0`, `load_fraction_range` ((0.2, 0.6), dimensionless), and:
+    - `impulse_height_range_m` ((0.005, 0.010), m), `impulse_rate_range_hz` ((2, 4), Hz),
+      `disturbance_start_range_s` ((2.0, 4.5), s).
 
     ## Version History
     - v0: initial version (issue 14: tasks with headroom).
@@ -89,74 +99,90 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     def __init__(
         self,
         *,
-        shake_amplitude_range_m: tuple[float, float] = SHAKE_AMPLITUDE_RANGE_M,
-        shake_frequency_range_hz: tuple[float, float] = SHAKE_FREQUENCY_RANGE_HZ,
+        load_fraction_range: tuple[float, float] = DEFAULT_LOAD_FRACTION_RANGE,
+        impulse_height_range_m: tuple[float, float] = IMPULSE_HEIGHT_RANGE_M,
+        impulse_rate_range_hz: tuple[float, float] = IMPULSE_RATE_RANGE_HZ,
+        disturbance_start_range_s: tuple[float, float] = DISTURBANCE_START_RANGE_S,
         **kwargs: Any,
     ) -> None:
-        super().__init__(**kwargs)
-        self.shake_amplitude_range_m = check_range("shake_amplitude_range_m", shake_amplitude_range_m, 0.0, 0.02, "m")
-        nyquist_hz = 0.5 / self.ctrl_dt_s
-        self.shake_frequency_range_hz = check_range(
-            "shake_frequency_range_hz", shake_frequency_range_hz, 0.0, 0.5 * nyquist_hz, "Hz"
+        super().__init__(load_fraction_range=load_fraction_range, **kwargs)
+        self.impulse_height_range_m = check_range("impulse_height_range_m", impulse_height_range_m, 0.0, 0.02, "m")
+        self.impulse_rate_range_hz = check_range(
+            "impulse_rate_range_hz", impulse_rate_range_hz, 0.0, 0.5 / self.ctrl_dt_s, "Hz"
         )
-        self._shake_steps = round(SHAKE_DURATION_S / self.ctrl_dt_s)
-        self._success_steps = self._shake_steps + math.ceil(SUCCESS_HOLD_S / self.ctrl_dt_s - 1e-9)
-        self.shake_amplitude_m = 0.0
-        self.shake_frequency_hz = 0.0
-        self._shake_phase_rad = 0.0
-        self._shake_step = -1  # control steps since the shaking began; -1 before it begins
+        self.disturbance_start_range_s = check_range(
+            "disturbance_start_range_s", disturbance_start_range_s, 0.0, 60.0, "s"
+        )
+        self._needed_steps = math.ceil(SUCCESS_HOLD_S / self.ctrl_dt_s - 1e-9)
+        self._duration_steps = round(DISTURBANCE_DURATION_S / self.ctrl_dt_s)
+        self.impulse_height_m = 0.0
+        self.impulse_rate_hz = 0.0
+        self._start_step = 0
+        self._step_count = 0  # control steps applied since reset
+        self._impulse = False
+
+    @property
+    def disturbance_start_s(self) -> float:
+        """When the episode's disturbance begins (s after reset)."""
+        return self._start_step * self.ctrl_dt_s
+
+    @property
+    def disturbance_end_s(self) -> float:
+        """When it ends (s after reset)."""
+        return (self._start_step + self._duration_steps) * self.ctrl_dt_s
 
     # ------------------------------------------------------------------ hooks
     def _reset_task(self, options: dict[str, Any]) -> None:
         super()._reset_task(options)
-        self.shake_amplitude_m = float(self.np_random.uniform(*self.shake_amplitude_range_m))
-        self.shake_frequency_hz = float(self.np_random.uniform(*self.shake_frequency_range_hz))
-        self._shake_phase_rad = float(self.np_random.uniform(0.0, 2.0 * math.pi))
-        self._shake_step = -1
+        self.impulse_height_m = float(self.np_random.uniform(*self.impulse_height_range_m))
+        self.impulse_rate_hz = float(self.np_random.uniform(*self.impulse_rate_range_hz))
+        self._start_step = round(float(self.np_random.uniform(*self.disturbance_start_range_s)) / self.ctrl_dt_s)
+        self._step_count = 0
+        self._impulse = False
 
     def _apply_lift(self, a_lift: float) -> None:
         super()._apply_lift(a_lift)
-        if 0 <= self._shake_step < self._shake_steps:
-            self._shake_step += 1
-            # the servo target over this control step: the sine at the step's end time
-            angle = 2.0 * math.pi * self.shake_frequency_hz * self._shake_step * self.ctrl_dt_s + self._shake_phase_rad
-            offset = self.shake_amplitude_m * (math.sin(angle) - math.sin(self._shake_phase_rad))
+        k = self._step_count - self._start_step  # control steps into the disturbance
+        self._step_count += 1
+        # an impulse on the step where the count of impulses (rate x time) passes an integer
+        self._impulse = 0 <= k < self._duration_steps and (
+            k == 0
+            or math.floor(k * self.ctrl_dt_s * self.impulse_rate_hz)
+            > math.floor((k - 1) * self.ctrl_dt_s * self.impulse_rate_hz)
+        )
+        if self._impulse:
             lo, hi = self._lift_range_m
-            self._v_ctrl[self._lift_id] = min(max(self._mount_target_m + offset, lo), hi)
-        elif self._shake_step >= self._shake_steps:
-            self._shake_step += 1
-
-    def _after_physics(self, reset: bool) -> None:
-        super()._after_physics(reset)
-        if self._shake_step < 0 and not reset and self._height_m >= SUCCESS_HEIGHT_M:
-            self._shake_step = 0  # the next step's servo target starts shaking
+            self._v_ctrl[self._lift_id] = min(max(self._mount_target_m + self.impulse_height_m, lo), hi)
 
     @property
     def is_success(self) -> bool:
-        """Whether the object has stayed >= 20 mm above the plate through the shaking and 1 s beyond."""
-        return self._hold_steps >= self._success_steps
+        """Whether the disturbance ended >= 1 s ago and the object has been >= 20 mm up for the last 1 s."""
+        ended = self._step_count >= self._start_step + self._duration_steps + self._needed_steps
+        return ended and self._hold_steps >= self._needed_steps
 
     def _task_info(self, info: dict[str, Any]) -> None:
         super()._task_info(info)
-        info["shake_amplitude_m"] = self.shake_amplitude_m
-        info["shake_frequency_hz"] = self.shake_frequency_hz
-        info["shaking"] = 0 < self._shake_step <= self._shake_steps
-        info["shake_time_s"] = max(self._shake_step, 0) * self.ctrl_dt_s
+        info["impulse_height_m"] = self.impulse_height_m
+        info["impulse_rate_hz"] = self.impulse_rate_hz
+        info["disturbance_start_s"] = self.disturbance_start_s
+        info["disturbance_end_s"] = self.disturbance_end_s
+        info["impulse"] = self._impulse
 
     def _task_state(self) -> dict[str, Any]:
         state = super()._task_state()
         state.update(
-            shake_amplitude_m=self.shake_amplitude_m,
-            shake_frequency_hz=self.shake_frequency_hz,
-            shake_phase_rad=self._shake_phase_rad,
-            shake_step=self._shake_step,
+            impulse_height_m=self.impulse_height_m,
+            impulse_rate_hz=self.impulse_rate_hz,
+            start_step=self._start_step,
+            step_count=self._step_count,
+            impulse=self._impulse,
         )
         return state
 
     def _set_task_state(self, task: dict[str, Any]) -> None:
         super()._set_task_state(task)
-        self.shake_amplitude_m, self.shake_frequency_hz = task["shake_amplitude_m"], task["shake_frequency_hz"]
-        self._shake_phase_rad, self._shake_step = task["shake_phase_rad"], task["shake_step"]
+        self.impulse_height_m, self.impulse_rate_hz = task["impulse_height_m"], task["impulse_rate_hz"]
+        self._start_step, self._step_count, self._impulse = task["start_step"], task["step_count"], task["impulse"]
 
 
 __all__ = ["DisturbedLiftEnv"]

@@ -17,6 +17,16 @@ def flat_observation(observation: Any) -> np.ndarray:
     return observation["observation"] if isinstance(observation, dict) else observation
 
 
+def part_slice(env: gym.Env, name: str) -> slice:
+    """Where the observation part ``name`` lies in the flat observation of ``env``."""
+    offset = 0
+    for part, size in env.unwrapped.observation_structure.items():
+        if part == name:
+            return slice(offset, offset + size)
+        offset += size
+    raise ValueError(f"{env.unwrapped.spec.id if env.unwrapped.spec else env} has no observation part {name!r}")
+
+
 class PacedRampThenLift(RampThenLift):
     """:class:`RampThenLift` with its own mount speed and travel, for any lifting task (dict observations too).
 
@@ -87,18 +97,12 @@ class StressLimitedLift(PacedRampThenLift):
         rate_pa_s: pressure change per second (Pa/s).
     """
 
-    def __init__(
-        self, env: gym.Env, *, lift_speed_m_s: float, margin: float = 0.95, rate_pa_s: float = 40e3
-    ) -> None:
+    def __init__(self, env: gym.Env, *, lift_speed_m_s: float, margin: float = 0.95, rate_pa_s: float = 40e3) -> None:
         u = env.unwrapped
         super().__init__(env, u.max_pressure_pa, lift_speed_m_s=lift_speed_m_s)
         self.margin = float(margin)
         self._dp_pa = float(rate_pa_s) * u.ctrl_dt_s
-        offset = 0
-        for name, size in u.observation_structure.items():
-            if name == "stress_limit_fraction":
-                self._stress_slice = slice(offset, offset + size)
-            offset += size
+        self._stress_slice = part_slice(env, "stress_limit_fraction")
         self._p_pa = 0.0
 
     def __call__(self, observation: Any, step: int) -> np.ndarray:
@@ -112,4 +116,40 @@ class StressLimitedLift(PacedRampThenLift):
         return a
 
 
-__all__ = ["GoalLift", "PacedRampThenLift", "StressLimitedLift", "flat_observation"]
+class WaitOutImpulses(PacedRampThenLift):
+    """For DisturbedLift: grip as the ramp-then-lift does but keep the object on the plate until the
+    mount's impulses have come and gone, then lift at the task's full speed.
+
+    An impulse shows as the mount standing more than ``threshold_m`` above its own target; the
+    disturbance lasts ``duration_s`` from the first one (the task's documented 1.5 s).
+
+    Args:
+        env: the DisturbedLift env.
+        pressure_pa: final chamber pressure (Pa).
+        duration_s: how long the disturbance lasts after its first impulse (s).
+        threshold_m: mount height over its target that counts as an impulse (m).
+    """
+
+    def __init__(self, env: gym.Env, pressure_pa: float, *, duration_s: float, threshold_m: float = 5e-4) -> None:
+        super().__init__(env, pressure_pa, lift_speed_m_s=float(env.unwrapped.lift_speed_m_s))
+        self._duration_steps = round(duration_s / env.unwrapped.ctrl_dt_s)
+        self.threshold_m = float(threshold_m)
+        self._height_index = part_slice(env, "mount_height_m").start
+        self._first_seen: int | None = None
+
+    def __call__(self, observation: Any, step: int) -> np.ndarray:
+        flat = flat_observation(observation)
+        a = super().__call__(flat, step)
+        if step == 0:
+            self._first_seen = None
+        target_m = float(flat[self._target_index])
+        if self._first_seen is None and float(flat[self._height_index]) - target_m > self.threshold_m:
+            self._first_seen = step
+        if self._first_seen is None or step < self._first_seen + self._duration_steps:
+            a[self._n_pressure] = -1.0  # the mount stays at the bottom of its slide
+        else:
+            a[self._n_pressure] = min(1.0, max(-1.0, (self.lift_m - target_m) / self._lift_step_m))
+        return a
+
+
+__all__ = ["GoalLift", "PacedRampThenLift", "StressLimitedLift", "WaitOutImpulses", "flat_observation", "part_slice"]

@@ -73,7 +73,7 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     | `contact_force_n` | 3 | normal contact force of each finger on the object | force (N) |
     | `mount_height_m` | 1 | mount height above its start | position (m) |
     | `mount_target_m` | 1 | the mount's target height (the integrated speed command) | position (m) |
-    | `stress_limit_fraction` | 6 | finger peak stress over its limit (3), object contact stress under each finger over its limit (3) | dimensionless (0-10) |
+    | `stress_limit_fraction` | 6 | finger peak stresses, object contact stresses, over limits | dimensionless (0-10) |
 
     ## Rewards
     `reward = reward_grip + reward_lift + reward_held + reward_pressure + reward_overstress` (signed,

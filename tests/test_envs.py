@@ -28,7 +28,8 @@ from softgrip_env.geometry.gripper import STEEL_DENSITY_KG_M3, GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.queries import GripperQueries
 
-LIFTING_IDS = ("SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0")
+LIFTING_IDS = tuple(env_id for env_id in ENV_IDS if env_id != "SoftGrip/StaticBall-v0")
+"""The tasks with a mount command (all but StaticBall)."""
 BALL_VOLUME_M3 = math.pi / 6.0 * GripperGeometry().ball_diameter_m ** 3
 """Volume of the paper's 50 mm ball (m^3)."""
 
@@ -60,6 +61,23 @@ def _gravity_m_s2() -> float:
     return float(-gym.make("SoftGrip/LiftingBall-v0").unwrapped.model.opt.gravity[2])
 
 
+def _flat(observation) -> np.ndarray:
+    """The flat observation: itself, or the ``"observation"`` entry of a goal-conditioned (dict) one."""
+    return observation["observation"] if isinstance(observation, dict) else observation
+
+
+def _flat_space(space: gym.Space) -> gym.spaces.Box:
+    """The flat observation's Box: the space itself, or the ``"observation"`` entry of a Dict space."""
+    return space["observation"] if isinstance(space, gym.spaces.Dict) else space
+
+
+def _obs_bytes(observation) -> bytes:
+    """Every value of an observation (all entries of a dict one, in order), as bytes."""
+    if isinstance(observation, dict):
+        return b"".join(np.asarray(v).tobytes() for v in observation.values())
+    return observation.tobytes()
+
+
 def _actions(env: gym.Env, n: int, seed: int = 0) -> np.ndarray:
     """A fixed sequence of actions drawn uniformly from the action space."""
     rng = np.random.default_rng(seed)
@@ -67,9 +85,17 @@ def _actions(env: gym.Env, n: int, seed: int = 0) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------- registration
-def test_the_three_tasks_are_registered_under_the_softgrip_namespace():
-    """One table registers exactly these ids on ``import softgrip_env``."""
-    assert ENV_IDS == ("SoftGrip/StaticBall-v0", "SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0")
+def test_the_tasks_are_registered_under_the_softgrip_namespace():
+    """One table registers exactly these ids on ``import softgrip_env``: the three v0 tasks and the
+    three tasks with headroom."""
+    assert ENV_IDS == (
+        "SoftGrip/StaticBall-v0",
+        "SoftGrip/LiftingBall-v0",
+        "SoftGrip/Grasp-v0",
+        "SoftGrip/PickPlace-v0",
+        "SoftGrip/StressAwareGrasp-v0",
+        "SoftGrip/DisturbedLift-v0",
+    )
     assert all(env_id in gym.registry for env_id in ENV_IDS)
 
 
@@ -79,15 +105,16 @@ def test_observation_structure_adds_up_to_the_observation_box_and_is_documented(
     the class docstring's table, and the Box's bounds are the documented part bounds."""
     env = gym.make(env_id)
     u = env.unwrapped
-    assert sum(u.observation_structure.values()) == env.observation_space.shape[0]
-    assert env.observation_space.dtype == np.float64
+    box = _flat_space(env.observation_space)
+    assert sum(u.observation_structure.values()) == box.shape[0]
+    assert box.dtype == np.float64
     doc = type(u).__doc__
     offset = 0
     for name, size in u.observation_structure.items():
         assert f"| `{name}` | {size} |" in doc
         lo, hi = OBSERVATION_BOUNDS[name]
-        assert np.all(env.observation_space.low[offset : offset + size] == lo)
-        assert np.all(env.observation_space.high[offset : offset + size] == hi)
+        assert np.all(box.low[offset : offset + size] == lo)
+        assert np.all(box.high[offset : offset + size] == hi)
         offset += size
     env.close()
 
@@ -220,9 +247,9 @@ def test_same_seed_and_actions_give_bitwise_identical_observations(env_id):
     for _ in range(2):
         env = gym.make(env_id)
         obs, _ = env.reset(seed=7)
-        trace = [obs.tobytes()]
+        trace = [_obs_bytes(obs)]
         for a in _actions(env, 40, seed=1):
-            trace.append(env.step(a)[0].tobytes())
+            trace.append(_obs_bytes(env.step(a)[0]))
         runs.append(trace)
         env.close()
     assert runs[0] == runs[1]
@@ -234,7 +261,7 @@ def test_different_seeds_give_different_starting_states(env_id):
     env = gym.make(env_id)
     a, _ = env.reset(seed=0)
     b, _ = env.reset(seed=1)
-    assert not np.array_equal(a, b)
+    assert _obs_bytes(a) != _obs_bytes(b)
 
 
 def test_observations_do_not_share_memory_between_steps():
@@ -539,10 +566,10 @@ def test_divergence_truncates_with_sim_unstable_and_a_finite_observation(env_id)
         for _ in range(2):
             obs, reward, terminated, truncated, info = env.step(a)
             assert truncated and not terminated and info["sim_unstable"] and reward == 0.0
-            assert np.isfinite(obs).all() and np.array_equal(obs, before)
+            assert np.isfinite(_flat(obs)).all() and _obs_bytes(obs) == _obs_bytes(before)
             assert info["mujoco_warnings"]
     obs, info = env.reset(seed=0)
-    assert not info["sim_unstable"] and np.isfinite(obs).all()
+    assert not info["sim_unstable"] and np.isfinite(_flat(obs)).all()
     assert not env.step(a)[3]
 
 
@@ -564,7 +591,7 @@ def test_an_infinite_observation_value_truncates_with_sim_unstable_instead_of_be
     monkeypatch.setattr(u, "_after_physics", infinite_force)
     obs, reward, terminated, truncated, info = env.step(a)
     assert truncated and not terminated and info["sim_unstable"] and reward == 0.0
-    assert np.array_equal(obs, before)
+    assert _obs_bytes(obs) == _obs_bytes(before)
 
 
 # ---------------------------------------------------------------------------------------- vector envs
@@ -574,8 +601,8 @@ def test_sync_vector_env_of_four_copies_steps(env_id):
     obs, _ = envs.reset(seed=0)
     for _ in range(5):
         obs, reward, *_ = envs.step(envs.action_space.sample())
-    assert obs.shape == (4, *envs.single_observation_space.shape) and reward.shape == (4,)
-    assert np.isfinite(obs).all()
+    assert _flat(obs).shape == (4, *_flat_space(envs.single_observation_space).shape) and reward.shape == (4,)
+    assert np.isfinite(_flat(obs)).all()
     envs.close()
 
 
@@ -587,7 +614,8 @@ def test_async_vector_env_of_four_copies_steps(env_id):
         obs, _ = envs.reset(seed=0)
         for _ in range(5):
             obs, reward, *_ = envs.step(envs.action_space.sample())
-        assert obs.shape == (4, *envs.single_observation_space.shape) and np.isfinite(obs).all()
+        assert _flat(obs).shape == (4, *_flat_space(envs.single_observation_space).shape)
+        assert np.isfinite(_flat(obs)).all()
     finally:
         envs.close()
 

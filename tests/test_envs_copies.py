@@ -79,7 +79,7 @@ def test_a_copied_env_continues_exactly_like_the_original_and_independently(step
         run_o.append(original.step(a))
         run_c.append(clone.step(a))
     _assert_identical(run_o, run_c)
-    obs = np.array([r[0] for r in run_c])
+    obs = np.array([r[0]["observation"] if isinstance(r[0], dict) else r[0] for r in run_c])
     assert np.ptp(obs[:6], axis=0).max() > 0.0  # the copy's observation moves with its actions
     assert clone.unwrapped.data is not original.unwrapped.data
 

@@ -9,10 +9,11 @@ from typing import Any, ClassVar
 from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS, SUCCESS_HOLD_S
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 
-DEFAULT_LOAD_FRACTION_RANGE = (0.2, 0.6)
-"""Object weight over the grip's friction capacity at p_max (dimensionless): most of these objects
-are lifted by the open-loop ramp-then-lift when nothing disturbs it (``NearLimitGraspEnv``)."""
-IMPULSE_HEIGHT_RANGE_M = (0.005, 0.010)
+DEFAULT_LOAD_FRACTION_RANGE = (0.3, 0.6)
+"""Object weight over the grip's friction capacity at p_max (dimensionless): the open-loop
+ramp-then-lift lifts about two thirds of these objects when nothing disturbs it (the lift's
+acceleration loosens the heavier ones, ``NearLimitGraspEnv``), and the impulses loosen most of those."""
+IMPULSE_HEIGHT_RANGE_M = (0.006, 0.012)
 """How far each impulse jerks the mount's servo target up, drawn uniformly per episode (m)."""
 IMPULSE_RATE_RANGE_HZ = (2.0, 4.0)
 """Impulses per second during the disturbance, drawn uniformly per episode (Hz)."""
@@ -27,11 +28,11 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     """Lift an object drawn near the grip limit 20 mm and have it held there once the mount's impulses are over.
 
     ## Description
-    `Grasp-v0`'s lift with `NearLimitGraspEnv`'s objects (their weight a drawn 20-60 % of the grip's
+    `Grasp-v0`'s lift with `NearLimitGraspEnv`'s objects (their weight a drawn 30-60 % of the grip's
     friction capacity at p_max) and a disturbance, as an arm carrying the gripper would give it:
     for 1.5 s from a time drawn per episode (2-4.5 s after reset, within the hold of a lift that
     starts at 1.5 s), the mount's position servo is jerked up by impulses: at a rate of 2-4 per
-    second, for one control step each, its target is raised by 5-10 mm (both drawn per episode).
+    second, for one control step each, its target is raised by 6-12 mm (both drawn per episode).
     The mount follows within a few milliseconds, and an object held near the grip limit slips out
     of the fingers under the accelerations. The impulses show in the observation
     (`mount_height_m` jumps above `mount_target_m`); a policy that waits them out with the object
@@ -70,7 +71,7 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
 
     ## Starting State
     As `NearLimitGraspEnv` (Grasp-v0's objects at a drawn load fraction), then the disturbance:
-    its start uniformly in 2-4.5 s, the impulse height uniformly in 5-10 mm, the impulse rate
+    its start uniformly in 2-4.5 s, the impulse height uniformly in 6-12 mm, the impulse rate
     uniformly in 2-4 Hz (the first impulse at the start).
 
     ## Episode End
@@ -86,8 +87,8 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     target carries an impulse).
 
     ## Arguments
-    Those of `Grasp-v0`, `load_fraction_range` ((0.2, 0.6), dimensionless), and:
-    - `impulse_height_range_m` ((0.005, 0.010), m), `impulse_rate_range_hz` ((2, 4), Hz),
+    Those of `Grasp-v0`, `load_fraction_range` ((0.3, 0.6), dimensionless), and:
+    - `impulse_height_range_m` ((0.006, 0.012), m), `impulse_rate_range_hz` ((2, 4), Hz),
       `disturbance_start_range_s` ((2.0, 4.5), s).
 
     ## Version History

@@ -11,8 +11,10 @@ from gymnasium import spaces
 
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 
-DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"distance": 1.0, "reached": 1.0, "grip": 0.5, "pressure": 0.1}
-"""Weights of the PickPlace reward terms (dimensionless)."""
+DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"distance": 1.0, "reached": 1.0}
+"""Weights of the PickPlace reward terms (dimensionless). Both are functions of the goals alone, so
+``compute_reward`` needs nothing from ``info``: stable-baselines3's ``HerReplayBuffer`` passes empty
+info dicts unless it is made with ``copy_info_dict=True``."""
 
 GOAL_LIFT_RANGE_M = (0.010, 0.050)
 """The goal lies this far above the object's starting centre, drawn uniformly (m): within the
@@ -79,13 +81,12 @@ class PickPlaceEnv(NearLimitGraspEnv):
     | `desired_goal` | 3 | goal point, same frame | position (m) |
 
     ## Rewards
-    `reward = reward_distance + reward_reached + reward_grip + reward_pressure` (signed, weighted,
-    in `info`); `compute_reward` gives the same value from the goals and `info`:
+    `reward = reward_distance + reward_reached` (signed, weighted, in `info`); both terms depend on
+    the goals only, and `compute_reward` gives the same value, to the last bit, from the goals alone
+    (its `info` argument is not read, so empty info dicts do):
     - `distance` (cost, 1.0): the distance between the goals over 40 mm.
     - `reached` (1.0): 1 while the distance is under 5 mm, else 0.
-    - `grip` (0.5): as `Grasp-v0` (independent of the goal: `compute_reward` takes it from `info`).
-    - `pressure` (cost, 0.1): mean pressure command over p_max (from `info` too).
-    `reward_weights={"distance": 0, "grip": 0, "pressure": 0}` gives a sparse reward.
+    `reward_weights={"distance": 0}` gives a sparse reward (1 at the goal, else 0).
 
     ## Starting State
     As `NearLimitGraspEnv` (Grasp-v0's objects at a drawn load fraction), then the goal: the
@@ -109,8 +110,6 @@ class PickPlaceEnv(NearLimitGraspEnv):
     """
 
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
-    GOAL_TERMS: ClassVar[tuple[str, ...]] = ("distance", "reached")
-    """The terms computed from the goals; ``compute_reward`` takes the others from ``info``."""
 
     def __init__(self, *, goal_lift_range_m: tuple[float, float] = GOAL_LIFT_RANGE_M, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -155,25 +154,17 @@ class PickPlaceEnv(NearLimitGraspEnv):
         Args:
             achieved_goal: achieved goal(s), shape (3,) or (batch, 3) (m).
             desired_goal: desired goal(s), the same shape (m).
-            info: the step's ``info`` (one transition), or a sequence / array of them (a batch).
+            info: the step's ``info`` or a batch of them; not read (every term depends on the goals only).
 
         Returns:
-            A float for one transition, an array of shape (batch,) for a batch; the step's reward
-            when given the step's own goals and info.
+            A float for one transition, an array of shape (batch,) for a batch; the step's reward,
+            to the last bit, when given the step's own goals.
         """
         distance_m = goal_distance_m(achieved_goal, desired_goal)
-        batch = distance_m.ndim > 0
-        reward = np.zeros(distance_m.shape) if batch else 0.0
-        for key, weight, sign, _ in self._terms:
-            term = key.removeprefix("reward_")
-            if term in self.GOAL_TERMS:
-                value = sign * weight * self._goal_term(term, distance_m)
-            elif batch:
-                value = np.array([float(i[key]) for i in np.asarray(info, dtype=object).ravel()])
-            else:
-                value = float(info[key])  # type: ignore[call-overload]
-            reward = reward + value
-        return reward if batch else float(reward)
+        reward = np.zeros(distance_m.shape)
+        for key, weight, sign, _ in self._terms:  # the step's order of the terms: the same sum
+            reward = reward + sign * weight * self._goal_term(key.removeprefix("reward_"), distance_m)
+        return reward if distance_m.ndim else float(reward)
 
     @staticmethod
     def _goal_term(term: str, distance_m: np.ndarray) -> Any:

@@ -13,6 +13,7 @@ from softgrip_env.envs import rewards
 from softgrip_env.envs.base import TASK_OBSERVATION_TERMS, ObservationTerm
 from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS as LIFT_REWARD_WEIGHTS
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
+from softgrip_env.envs.static_ball import _StressEvaluator
 
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {**LIFT_REWARD_WEIGHTS, "overstress": 1.0}
 """Weights of the StressAwareGrasp reward terms (dimensionless): LiftingBall's and the overstress cost."""
@@ -127,6 +128,7 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
                 f"{self.finger_model!r} finger model's default fitted file: StressAwareGrasp needs them"
             )
         self.surrogates = surrogates
+        self._stress = _StressEvaluator(surrogates)  # StaticBall's: all four stresses in one matrix product
         self.finger_limit_pressure_range_pa = check_range(
             "finger_limit_pressure_range_pa", finger_limit_pressure_range_pa, 1.0, self.max_pressure_pa, "Pa"
         )
@@ -156,7 +158,7 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)
-        stresses = self.surrogates.evaluate(self._p_pa, self.queries.net_contact_forces_n(self._v_sensor))
+        stresses = dict(self._stress.items(self._p_pa, self.queries.net_contact_forces_n(self._v_sensor)))
         self._finger_stress_pa = stresses["finger_vm_max_pa"]
         self._object_stress_pa = stresses["ball_stress_max_pa"]
         n = self.n_fingers

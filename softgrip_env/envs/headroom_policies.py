@@ -4,11 +4,12 @@ paced lift, a lift to the goal, and a grip kept under the stress limits."""
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
 
+from softgrip_env.envs.lifting_ball import LiftingBallEnv
 from softgrip_env.envs.scripted import RampThenLift
 
 
@@ -17,10 +18,15 @@ def flat_observation(observation: Any) -> np.ndarray:
     return observation["observation"] if isinstance(observation, dict) else observation
 
 
+def lifting_task(env: gym.Env) -> LiftingBallEnv:
+    """The lifting task under ``env``'s wrappers (:class:`RampThenLift` has checked that it is one)."""
+    return cast(LiftingBallEnv, env.unwrapped)
+
+
 def part_slice(env: gym.Env, name: str) -> slice:
     """Where the observation part ``name`` lies in the flat observation of ``env``."""
     offset = 0
-    for part, size in env.unwrapped.observation_structure.items():
+    for part, size in lifting_task(env).observation_structure.items():
         if part == name:
             return slice(offset, offset + size)
         offset += size
@@ -50,7 +56,7 @@ class PacedRampThenLift(RampThenLift):
         settle_s: float = 0.5,
     ) -> None:
         super().__init__(env, pressure_pa, ramp_s=ramp_s, settle_s=settle_s, lift_m=lift_m)
-        full_m_s = float(env.unwrapped.lift_speed_m_s)
+        full_m_s = float(lifting_task(env).lift_speed_m_s)
         if not 0.0 < lift_speed_m_s <= full_m_s:
             raise ValueError(f"lift_speed_m_s={lift_speed_m_s!r} is invalid: valid range is (0, {full_m_s}] m/s")
         self.schedule = replace(self.schedule, lift_s=max(lift_m, 1e-12) / lift_speed_m_s)
@@ -75,7 +81,7 @@ class GoalLift(PacedRampThenLift):
     def __init__(self, env: gym.Env, pressure_pa: float, *, lift_speed_m_s: float, gain: float = 0.5) -> None:
         super().__init__(env, pressure_pa, lift_speed_m_s=lift_speed_m_s)
         self.gain = float(gain)
-        self._most = lift_speed_m_s / float(env.unwrapped.lift_speed_m_s)
+        self._most = lift_speed_m_s / float(lifting_task(env).lift_speed_m_s)
 
     def __call__(self, observation: Any, step: int) -> np.ndarray:
         a = super().__call__(observation, step)
@@ -98,7 +104,7 @@ class StressLimitedLift(PacedRampThenLift):
     """
 
     def __init__(self, env: gym.Env, *, lift_speed_m_s: float, margin: float = 0.95, rate_pa_s: float = 40e3) -> None:
-        u = env.unwrapped
+        u = lifting_task(env)
         super().__init__(env, u.max_pressure_pa, lift_speed_m_s=lift_speed_m_s)
         self.margin = float(margin)
         self._dp_pa = float(rate_pa_s) * u.ctrl_dt_s
@@ -131,8 +137,8 @@ class WaitOutImpulses(PacedRampThenLift):
     """
 
     def __init__(self, env: gym.Env, pressure_pa: float, *, duration_s: float, threshold_m: float = 5e-4) -> None:
-        super().__init__(env, pressure_pa, lift_speed_m_s=float(env.unwrapped.lift_speed_m_s))
-        self._duration_steps = round(duration_s / env.unwrapped.ctrl_dt_s)
+        super().__init__(env, pressure_pa, lift_speed_m_s=float(lifting_task(env).lift_speed_m_s))
+        self._duration_steps = round(duration_s / lifting_task(env).ctrl_dt_s)
         self.threshold_m = float(threshold_m)
         self._height_index = part_slice(env, "mount_height_m").start
         self._first_seen: int | None = None
@@ -152,4 +158,12 @@ class WaitOutImpulses(PacedRampThenLift):
         return a
 
 
-__all__ = ["GoalLift", "PacedRampThenLift", "StressLimitedLift", "WaitOutImpulses", "flat_observation", "part_slice"]
+__all__ = [
+    "GoalLift",
+    "PacedRampThenLift",
+    "StressLimitedLift",
+    "WaitOutImpulses",
+    "flat_observation",
+    "lifting_task",
+    "part_slice",
+]

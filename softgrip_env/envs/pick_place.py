@@ -117,7 +117,7 @@ class PickPlaceEnv(NearLimitGraspEnv):
         self.goal_lift_range_m = check_range("goal_lift_range_m", goal_lift_range_m, 0.0, hi_m, "m")
         self.flat_observation_space = self.observation_space
         goal_box = spaces.Box(-GOAL_BOUND_M, GOAL_BOUND_M, shape=(3,), dtype=np.float64)
-        self.observation_space = spaces.Dict(
+        self.observation_space = spaces.Dict(  # type: ignore[assignment]
             {"observation": self.flat_observation_space, "achieved_goal": goal_box, "desired_goal": goal_box}
         )
         self._goal_m = np.zeros(3)
@@ -132,9 +132,9 @@ class PickPlaceEnv(NearLimitGraspEnv):
         self._o_object_pos = parts["object_pos_m"]
 
     # ------------------------------------------------------------------ Gymnasium API
-    def reset(
+    def reset(  # type: ignore[override]  # a dict observation, as goal-conditioned envs return
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:  # type: ignore[override]
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         flat, info = super().reset(seed=seed, options=options)
         return self._goal_observation(flat), info
 
@@ -167,7 +167,7 @@ class PickPlaceEnv(NearLimitGraspEnv):
         return reward if distance_m.ndim else float(reward)
 
     @staticmethod
-    def _goal_term(term: str, distance_m: np.ndarray) -> Any:
+    def _goal_term(term: str, distance_m: np.ndarray | np.floating) -> Any:
         """The unweighted goal term ``term`` for goal distances ``distance_m`` (m)."""
         if term == "distance":
             return distance_m / DISTANCE_SCALE_M

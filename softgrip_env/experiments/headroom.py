@@ -13,14 +13,21 @@ from scipy import stats
 
 import softgrip_env  # noqa: F401  (registers the tasks)
 from softgrip_env.envs.disturbed_lift import DISTURBANCE_DURATION_S
-from softgrip_env.envs.headroom_policies import GoalLift, PacedRampThenLift, StressLimitedLift, WaitOutImpulses
-from softgrip_env.envs.scripted import run_episode
+from softgrip_env.envs.headroom_policies import (
+    GoalLift,
+    PacedRampThenLift,
+    StressLimitedLift,
+    WaitOutImpulses,
+    lifting_task,
+)
+from softgrip_env.envs.scripted import RampThenLift, run_episode
 
 OPEN_LOOP_PRESSURE_PA = 60e3
 """The open-loop baseline's pressure (Pa): p_max, the strongest grip."""
 SLOW_LIFT_SPEED_M_S = 0.01
 """Mount speed of the better policies' lifts (m/s): a quarter of the tasks' full speed."""
-Policy = Callable[[Any, int], Any]
+Policy = RampThenLift
+"""A scripted policy: every one here is a :class:`RampThenLift` (what ``run_episode`` runs)."""
 
 BETTER_POLICIES: dict[str, Callable[[gym.Env], Policy]] = {
     "SoftGrip/PickPlace-v0": lambda env: GoalLift(env, OPEN_LOOP_PRESSURE_PA, lift_speed_m_s=SLOW_LIFT_SPEED_M_S),
@@ -39,7 +46,7 @@ HEADROOM_IDS: tuple[str, ...] = tuple(BETTER_POLICIES)
 def open_loop(env: gym.Env) -> Policy:
     """The baseline: :class:`RampThenLift` at 60 kPa, at the task's full mount speed, 30 mm travel (as
     :class:`PacedRampThenLift` at that speed, which gives the same actions and reads dict observations)."""
-    return PacedRampThenLift(env, OPEN_LOOP_PRESSURE_PA, lift_speed_m_s=float(env.unwrapped.lift_speed_m_s))
+    return PacedRampThenLift(env, OPEN_LOOP_PRESSURE_PA, lift_speed_m_s=float(lifting_task(env).lift_speed_m_s))
 
 
 @dataclass(frozen=True)

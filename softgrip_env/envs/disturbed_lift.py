@@ -6,8 +6,10 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
+from softgrip_env.envs.base import OBSERVATION_TERMS
 from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS, SUCCESS_HOLD_S
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
+from softgrip_env.envs.task_docs import with_observation_table
 
 DEFAULT_LOAD_FRACTION_RANGE = (0.3, 0.6)
 """Object weight over the grip's friction capacity at p_max (dimensionless): the open-loop
@@ -24,6 +26,7 @@ DISTURBANCE_DURATION_S = 1.5
 """How long the disturbance lasts (s): 3-6 impulses."""
 
 
+@with_observation_table(OBSERVATION_TERMS)
 class DisturbedLiftEnv(NearLimitGraspEnv):
     """Lift an object drawn near the grip limit 20 mm and have it held there once the mount's impulses are over.
 
@@ -54,16 +57,7 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     `Box(low, high, (26,), float64)` as `Grasp-v0`, all of one instant (the start of the step's last
     physics substep), relative to the gripper frame; bounds per part in `base.OBSERVATION_BOUNDS`.
 
-    | Part | Size | Observation | Type (Unit) |
-    |------|------|-------------|-------------|
-    | `chamber_pressure_fraction` | 3 | filtered chamber pressure of each finger over p_max | dimensionless (0-1) |
-    | `bend_angle_rad` | 3 | bend of each finger (its bend tendon's length) | angle (rad) |
-    | `tip_pos_m` | 9 | tip material point of each finger (x, y, z per finger) | position (m) |
-    | `object_pos_m` | 3 | object centre | position (m) |
-    | `object_vel_m_s` | 3 | object velocity relative to the mount | velocity (m/s) |
-    | `contact_force_n` | 3 | normal contact force of each finger on the object | force (N) |
-    | `mount_height_m` | 1 | mount height above its start | position (m) |
-    | `mount_target_m` | 1 | the mount's target height (the integrated speed command) | position (m) |
+    <observation table>
 
     ## Rewards
     As `Grasp-v0`: `grip` (0.5), `lift` (1.0), `held` (1.0) and the `pressure` cost (0.1), each in
@@ -96,6 +90,14 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     """
 
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
+    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
+        *NearLimitGraspEnv.EPISODE_FIELDS,
+        "impulse_height_m",
+        "impulse_rate_hz",
+        "_start_step",
+        "_step_count",
+        "_impulse",
+    )
 
     def __init__(
         self,
@@ -168,22 +170,6 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
         info["disturbance_start_s"] = self.disturbance_start_s
         info["disturbance_end_s"] = self.disturbance_end_s
         info["impulse"] = self._impulse
-
-    def _task_state(self) -> dict[str, Any]:
-        state = super()._task_state()
-        state.update(
-            impulse_height_m=self.impulse_height_m,
-            impulse_rate_hz=self.impulse_rate_hz,
-            start_step=self._start_step,
-            step_count=self._step_count,
-            impulse=self._impulse,
-        )
-        return state
-
-    def _set_task_state(self, task: dict[str, Any]) -> None:
-        super()._set_task_state(task)
-        self.impulse_height_m, self.impulse_rate_hz = task["impulse_height_m"], task["impulse_rate_hz"]
-        self._start_step, self._step_count, self._impulse = task["start_step"], task["step_count"], task["impulse"]
 
 
 __all__ = ["DisturbedLiftEnv"]

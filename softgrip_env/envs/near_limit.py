@@ -20,7 +20,7 @@ default range, 0.3-0.8, thus straddles the open-loop grip limit.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import Any, ClassVar
 
 from softgrip_env.checks import check_real
 from softgrip_env.envs.grasp import GRASPABLE_MIN_MEAN_OVERLAP_M, GraspEnv
@@ -92,14 +92,19 @@ class NearLimitGraspEnv(GraspEnv):
         self.load_fraction = weight_n / capacity_n if capacity_n > 0.0 else float("inf")
         self._object_info["load_fraction"] = self.load_fraction
 
+    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = ("load_fraction",)
+    """Attributes that hold this episode's draws and running quantities: :meth:`get_state` takes them
+    and :meth:`set_state` restores them (subclasses extend the tuple)."""
+
     def _task_state(self) -> dict[str, Any]:
         state = super()._task_state()
-        state["load_fraction"] = self.load_fraction
+        state["episode"] = {name: getattr(self, name) for name in self.EPISODE_FIELDS}
         return state
 
     def _set_task_state(self, task: dict[str, Any]) -> None:
         super()._set_task_state(task)
-        self.load_fraction = task["load_fraction"]
+        for name, value in task["episode"].items():
+            setattr(self, name, value)
 
 
 def check_range(name: str, value: Any, lo: float, hi: float, unit: str) -> tuple[float, float]:

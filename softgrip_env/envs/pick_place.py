@@ -9,7 +9,9 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
+from softgrip_env.envs.base import OBSERVATION_TERMS
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
+from softgrip_env.envs.task_docs import with_observation_table
 
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"distance": 1.0, "reached": 1.0}
 """Weights of the PickPlace reward terms (dimensionless). Both are functions of the goals alone, so
@@ -37,6 +39,13 @@ def goal_distance_m(achieved_goal_m: np.ndarray, desired_goal_m: np.ndarray) -> 
     return np.sqrt(np.sum(diff * diff, axis=-1))
 
 
+@with_observation_table(
+    OBSERVATION_TERMS,
+    (
+        ("achieved_goal", 3, "object centre, in the gripper frame at the mount's start", "position (m)"),
+        ("desired_goal", 3, "goal point, same frame", "position (m)"),
+    ),
+)
 class PickPlaceEnv(NearLimitGraspEnv):
     """Pick up an object drawn near the grip limit and hold its centre at a goal point above where it stood.
 
@@ -67,18 +76,7 @@ class PickPlaceEnv(NearLimitGraspEnv):
     in `base.OBSERVATION_BOUNDS`); the goals are in the gripper frame at the mount's start (fixed in
     the world: `object_pos_m` plus the mount height).
 
-    | Part | Size | Observation | Type (Unit) |
-    |------|------|-------------|-------------|
-    | `chamber_pressure_fraction` | 3 | filtered chamber pressure of each finger over p_max | dimensionless (0-1) |
-    | `bend_angle_rad` | 3 | bend of each finger (its bend tendon's length) | angle (rad) |
-    | `tip_pos_m` | 9 | tip material point of each finger (x, y, z per finger) | position (m) |
-    | `object_pos_m` | 3 | object centre | position (m) |
-    | `object_vel_m_s` | 3 | object velocity relative to the mount | velocity (m/s) |
-    | `contact_force_n` | 3 | normal contact force of each finger on the object | force (N) |
-    | `mount_height_m` | 1 | mount height above its start | position (m) |
-    | `mount_target_m` | 1 | the mount's target height (the integrated speed command) | position (m) |
-    | `achieved_goal` | 3 | object centre, in the gripper frame at the mount's start | position (m) |
-    | `desired_goal` | 3 | goal point, same frame | position (m) |
+    <observation table>
 
     ## Rewards
     `reward = reward_distance + reward_reached` (signed, weighted, in `info`); both terms depend on
@@ -110,6 +108,14 @@ class PickPlaceEnv(NearLimitGraspEnv):
     """
 
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
+    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
+        *NearLimitGraspEnv.EPISODE_FIELDS,
+        "_goal_m",
+        "_goal_lift_m",
+        "_achieved_m",
+        "_distance_m",
+        "_last_goal_obs",
+    )
 
     def __init__(self, *, goal_lift_range_m: tuple[float, float] = GOAL_LIFT_RANGE_M, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -208,23 +214,6 @@ class PickPlaceEnv(NearLimitGraspEnv):
     def _task_info(self, info: dict[str, Any]) -> None:
         super()._task_info(info)
         info["goal_distance_m"] = self._distance_m
-
-    def _task_state(self) -> dict[str, Any]:
-        state = super()._task_state()
-        state.update(
-            goal_m=self._goal_m,
-            goal_lift_m=self._goal_lift_m,
-            achieved_m=self._achieved_m,
-            distance_m=self._distance_m,
-            last_goal_obs=self._last_goal_obs,
-        )
-        return state
-
-    def _set_task_state(self, task: dict[str, Any]) -> None:
-        super()._set_task_state(task)
-        self._goal_m[:], self._achieved_m[:] = task["goal_m"], task["achieved_m"]
-        self._goal_lift_m, self._distance_m = task["goal_lift_m"], task["distance_m"]
-        self._last_goal_obs = task["last_goal_obs"]
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _cost_distance(self) -> float:

@@ -10,10 +10,11 @@ import numpy as np
 
 from softgrip_env.calibration.surrogates import StressSurrogates, surrogates_for
 from softgrip_env.envs import rewards
-from softgrip_env.envs.base import TASK_OBSERVATION_TERMS, ObservationTerm
+from softgrip_env.envs.base import OBSERVATION_TERMS, TASK_OBSERVATION_TERMS, ObservationTerm
 from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS as LIFT_REWARD_WEIGHTS
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 from softgrip_env.envs.static_ball import _StressEvaluator
+from softgrip_env.envs.task_docs import with_observation_table
 
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {**LIFT_REWARD_WEIGHTS, "overstress": 1.0}
 """Weights of the StressAwareGrasp reward terms (dimensionless): LiftingBall's and the overstress cost."""
@@ -35,6 +36,7 @@ STRESS_TERM: ObservationTerm = next(t for t in TASK_OBSERVATION_TERMS if t.name 
 contact stress under each finger over its limit (dimensionless)."""
 
 
+@with_observation_table((*OBSERVATION_TERMS, STRESS_TERM))
 class StressAwareGraspEnv(NearLimitGraspEnv):
     """Lift an object and hold it 20 mm up while the fingers' and the object's stresses stay under limits.
 
@@ -64,17 +66,7 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     of one instant (the start of the step's last physics substep), relative to the gripper frame;
     bounds per part in `base.OBSERVATION_BOUNDS`.
 
-    | Part | Size | Observation | Type (Unit) |
-    |------|------|-------------|-------------|
-    | `chamber_pressure_fraction` | 3 | filtered chamber pressure of each finger over p_max | dimensionless (0-1) |
-    | `bend_angle_rad` | 3 | bend of each finger (its bend tendon's length) | angle (rad) |
-    | `tip_pos_m` | 9 | tip material point of each finger (x, y, z per finger) | position (m) |
-    | `object_pos_m` | 3 | object centre | position (m) |
-    | `object_vel_m_s` | 3 | object velocity relative to the mount | velocity (m/s) |
-    | `contact_force_n` | 3 | normal contact force of each finger on the object | force (N) |
-    | `mount_height_m` | 1 | mount height above its start | position (m) |
-    | `mount_target_m` | 1 | the mount's target height (the integrated speed command) | position (m) |
-    | `stress_limit_fraction` | 6 | finger peak stresses, object contact stresses, over limits | dimensionless (0-10) |
+    <observation table>
 
     ## Rewards
     `reward = reward_grip + reward_lift + reward_held + reward_pressure + reward_overstress` (signed,
@@ -111,6 +103,14 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     """
 
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
+    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
+        *NearLimitGraspEnv.EPISODE_FIELDS,
+        "finger_stress_limit_pa",
+        "object_stress_limit_pa",
+        "_finger_stress_pa",
+        "_object_stress_pa",
+        "_within_limits",
+    )
 
     def __init__(
         self,
@@ -175,24 +175,6 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
         info["finger_stress_limit_pa"] = self.finger_stress_limit_pa
         info["object_stress_limit_pa"] = self.object_stress_limit_pa
         info["within_stress_limits"] = self._within_limits
-
-    def _task_state(self) -> dict[str, Any]:
-        state = super()._task_state()
-        state.update(
-            finger_stress_limit_pa=self.finger_stress_limit_pa,
-            object_stress_limit_pa=self.object_stress_limit_pa,
-            finger_stress_pa=self._finger_stress_pa,
-            object_stress_pa=self._object_stress_pa,
-            within_limits=self._within_limits,
-        )
-        return state
-
-    def _set_task_state(self, task: dict[str, Any]) -> None:
-        super()._set_task_state(task)
-        self.finger_stress_limit_pa = task["finger_stress_limit_pa"]
-        self.object_stress_limit_pa = task["object_stress_limit_pa"]
-        self._finger_stress_pa, self._object_stress_pa = task["finger_stress_pa"], task["object_stress_pa"]
-        self._within_limits = task["within_limits"]
 
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _cost_overstress(self) -> float:

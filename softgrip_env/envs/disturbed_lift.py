@@ -92,23 +92,19 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
     EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
         *NearLimitGraspEnv.EPISODE_FIELDS,
-        "impulse_height_m",
-        "impulse_rate_hz",
-        "_start_step",
-        "_step_count",
-        "_impulse",
+        *"impulse_height_m impulse_rate_hz _start_step _step_count _impulse".split(),
     )
+    LOAD_FRACTION_RANGE: ClassVar[tuple[float, float]] = DEFAULT_LOAD_FRACTION_RANGE
 
     def __init__(
         self,
         *,
-        load_fraction_range: tuple[float, float] = DEFAULT_LOAD_FRACTION_RANGE,
         impulse_height_range_m: tuple[float, float] = IMPULSE_HEIGHT_RANGE_M,
         impulse_rate_range_hz: tuple[float, float] = IMPULSE_RATE_RANGE_HZ,
         disturbance_start_range_s: tuple[float, float] = DISTURBANCE_START_RANGE_S,
         **kwargs: Any,
     ) -> None:
-        super().__init__(load_fraction_range=load_fraction_range, **kwargs)
+        super().__init__(**kwargs)
         self.impulse_height_range_m = check_range("impulse_height_range_m", impulse_height_range_m, 0.0, 0.02, "m")
         self.impulse_rate_range_hz = check_range(
             "impulse_rate_range_hz", impulse_rate_range_hz, 0.0, 0.5 / self.ctrl_dt_s, "Hz"

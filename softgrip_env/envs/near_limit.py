@@ -47,13 +47,16 @@ class NearLimitGraspEnv(GraspEnv):
 
     Args:
         load_fraction_range: (lo, hi) of the weight over the friction capacity (dimensionless,
-            within [0.01, 2], lo <= hi); default (0.3, 0.8).
+            within [0.01, 2], lo <= hi); None for the task's ``LOAD_FRACTION_RANGE`` ((0.3, 0.8) here).
         **kwargs: those of `GraspEnv`.
     """
 
-    def __init__(
-        self, *, load_fraction_range: tuple[float, float] = DEFAULT_LOAD_FRACTION_RANGE, **kwargs: Any
-    ) -> None:
+    LOAD_FRACTION_RANGE: ClassVar[tuple[float, float]] = DEFAULT_LOAD_FRACTION_RANGE
+    """The task's default ``load_fraction_range`` (dimensionless)."""
+
+    def __init__(self, *, load_fraction_range: tuple[float, float] | None = None, **kwargs: Any) -> None:
+        if load_fraction_range is None:
+            load_fraction_range = self.LOAD_FRACTION_RANGE
         self.load_fraction_range = check_range("load_fraction_range", load_fraction_range, *LOAD_FRACTION_LIMITS, "")
         super().__init__(**kwargs)
         self.load_fraction = 0.0

@@ -110,11 +110,7 @@ class PickPlaceEnv(NearLimitGraspEnv):
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
     EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
         *NearLimitGraspEnv.EPISODE_FIELDS,
-        "_goal_m",
-        "_goal_lift_m",
-        "_achieved_m",
-        "_distance_m",
-        "_last_goal_obs",
+        *"_goal_m _goal_lift_m _achieved_m _distance_m _last_goal_obs".split(),
     )
 
     def __init__(self, *, goal_lift_range_m: tuple[float, float] = GOAL_LIFT_RANGE_M, **kwargs: Any) -> None:

@@ -102,25 +102,14 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     - v0: initial version (issue 14: tasks with headroom), on the default fitted files' surrogates.
     """
 
-    DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
-    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
-        *NearLimitGraspEnv.EPISODE_FIELDS,
-        "finger_stress_limit_pa",
-        "object_stress_limit_pa",
-        "_finger_stress_pa",
-        "_object_stress_pa",
-        "_within_limits",
-    )
-
     def __init__(
         self,
         *,
-        load_fraction_range: tuple[float, float] = DEFAULT_LOAD_FRACTION_RANGE,
         finger_limit_pressure_range_pa: tuple[float, float] = FINGER_LIMIT_PRESSURE_RANGE_PA,
         object_limit_force_range_n: tuple[float, float] = OBJECT_LIMIT_FORCE_RANGE_N,
         **kwargs: Any,
     ) -> None:
-        super().__init__(load_fraction_range=load_fraction_range, **kwargs)
+        super().__init__(**kwargs)
         surrogates: StressSurrogates | None = surrogates_for(kwargs.get("actuation_file"), self.finger_model)
         if surrogates is None:
             raise ValueError(
@@ -140,6 +129,13 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
         self._finger_stress_pa = np.zeros(self.n_fingers)
         self._object_stress_pa = np.zeros(self.n_fingers)
         self._within_limits = True
+
+    DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
+    EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
+        *NearLimitGraspEnv.EPISODE_FIELDS,
+        *"finger_stress_limit_pa object_stress_limit_pa _finger_stress_pa _object_stress_pa _within_limits".split(),
+    )
+    LOAD_FRACTION_RANGE: ClassVar[tuple[float, float]] = DEFAULT_LOAD_FRACTION_RANGE
 
     def _observation_terms(self) -> tuple[ObservationTerm, ...]:
         return (*super()._observation_terms(), STRESS_TERM)

@@ -8,7 +8,11 @@ run over these ids too: they are in ``ENV_IDS``.
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
 import warnings
 
 import gymnasium as gym
@@ -129,6 +133,58 @@ def test_pick_place_compute_reward_on_a_batch_equals_it_on_each_transition():
     expected = -distance / pick_place.DISTANCE_SCALE_M + (distance < pick_place.GOAL_TOLERANCE_M)
     np.testing.assert_allclose(batch, expected, rtol=1e-12)  # the documented terms (another summation order)
     assert (distance[:4] < pick_place.GOAL_TOLERANCE_M).all()
+
+
+HER_CHECK = """
+import json
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.vec_env import DummyVecEnv
+import softgrip_env
+
+vec = DummyVecEnv([lambda: gym.make("SoftGrip/PickPlace-v0", max_episode_steps=30)])
+buffer = HerReplayBuffer(200, vec.observation_space, vec.action_space, env=vec, n_sampled_goal=4)
+vec.seed(0)
+obs = vec.reset()
+rng = np.random.default_rng(0)
+for _ in range(60):
+    action = np.abs(rng.uniform(-1, 1, size=(1, 4))).astype(np.float32)
+    action[:, 3] = rng.uniform(-0.2, 1.0)
+    next_obs, reward, done, infos = vec.step(action)
+    stored = {k: v.copy() for k, v in next_obs.items()}
+    if done[0]:
+        stored = {k: v[None] for k, v in infos[0]["terminal_observation"].items()}
+    buffer.add(obs, stored, action, reward, done, infos)
+    obs = next_obs
+s = buffer.sample(256)
+got = s.rewards.numpy().ravel()
+goals = s.next_observations["achieved_goal"].numpy(), s.observations["desired_goal"].numpy()
+expected = vec.envs[0].unwrapped.compute_reward(*goals, [{}] * 256).astype(np.float32)
+print(json.dumps({"n": int(got.size), "max_abs_diff": float(np.abs(got - expected).max()),
+                  "n_reached": int((got > 0.5).sum())}))
+"""
+"""Two 30-step PickPlace episodes into stable-baselines3's HerReplayBuffer ("future" goals), then 256
+samples: their rewards (stored step rewards and relabelled ones) against ``compute_reward``."""
+
+
+def test_pick_place_rewards_sampled_by_stable_baselines3_her_equal_compute_reward():
+    """stable-baselines3's ``HerReplayBuffer`` (default: empty info dicts) relabels PickPlace transitions
+    through ``compute_reward``; every sampled reward, the stored step rewards included, equals
+    ``compute_reward`` of its goals (to float32 rounding, 1e-6: the buffer stores rewards in float32),
+    and some relabelled goals count as reached. In a subprocess without a GL backend, as the PPO test
+    runs stable-baselines3 (torch's triton and OSMesa's LLVM clash in one process)."""
+    proc = subprocess.run(
+        [sys.executable, "-c", HER_CHECK],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, MUJOCO_GL="disable"),
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert result["n"] == 256 and result["max_abs_diff"] <= 1e-6, result
+    assert result["n_reached"] > 0, result
 
 
 # ---------------------------------------------------------------------------------------- StressAwareGrasp

@@ -36,11 +36,12 @@ class DisturbedLiftEnv(NearLimitGraspEnv):
     for 1.5 s from a time drawn per episode (2-4.5 s after reset, within the hold of a lift that
     starts at 1.5 s), the mount's position servo is jerked up by impulses: at a rate of 2-4 per
     second, for one control step each, its target is raised by 6-12 mm (both drawn per episode).
-    The mount follows within a few milliseconds, and an object held near the grip limit slips out
-    of the fingers under the accelerations. The impulses show in the observation
-    (`mount_height_m` jumps above `mount_target_m`); a policy that waits them out with the object
-    on the plate (the mount at the bottom of its slide, where they jerk it a few millimetres), or
-    grips with margin, keeps the object; the open-loop lift holds it up through them.
+    The mount follows within a few milliseconds, and an object held up near the grip limit slips
+    out of the fingers under the accelerations: the open-loop ramp-then-lift, which holds the
+    object up through the impulses, keeps 23 of 100 (`scripts/headroom.py`). The impulses show in
+    the observation (`mount_height_m` jumps above `mount_target_m`), and a policy that waits them
+    out with the object gripped on the plate and lifts afterwards keeps 69 of 100
+    (`headroom_policies.WaitOutImpulses`).
 
     ## Action Space
     As `Grasp-v0`: `Box(-1, 1, (4,), float32)`.

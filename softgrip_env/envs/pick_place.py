@@ -59,7 +59,9 @@ class PickPlaceEnv(NearLimitGraspEnv):
     is a 3-D point so goal-conditioned agents take it unchanged. The objects are those of
     `NearLimitGraspEnv` (Grasp-v0's shapes, their weight a drawn 30-80 % of the grip's friction
     capacity at p_max), so a fast lift can shake them loose. An open-loop lift to a fixed height
-    meets only the goals near that height; a policy must read the goal.
+    meets only the goals near that height: the 60 kPa ramp-then-lift succeeds on 15 of 100
+    episodes, a slow lift steered to the goal (`headroom_policies.GoalLift`) on 65
+    (`scripts/headroom.py`).
 
     ## Action Space
     As `Grasp-v0`: `Box(-1, 1, (4,), float32)`.

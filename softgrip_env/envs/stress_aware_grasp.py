@@ -50,8 +50,10 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     sizes and frictions, their weight a drawn 10-40 % of the grip's friction capacity at p_max).
     The finger limit is the free finger's surrogate stress at a pressure drawn in 35-60 kPa
     (`FINGER_LIMIT_PRESSURE_RANGE_PA`), which a finger pressing on an object exceeds at that
-    pressure, so the open-loop 60 kPa grip always breaks it; the grip must be modulated: strong
-    enough to hold the object, no stronger than the limits allow.
+    pressure, so the open-loop 60 kPa grip always breaks it (0 of 100 episodes succeed,
+    `scripts/headroom.py`); the grip must be modulated: strong enough to hold the object, no
+    stronger than the limits allow (a grip held just under the limits,
+    `headroom_policies.StressLimitedLift`, succeeds on 47 of 100).
 
     ## Action Space
     As `Grasp-v0`: `Box(-1, 1, (4,), float32)`.

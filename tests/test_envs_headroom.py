@@ -22,7 +22,7 @@ from gymnasium.utils.env_checker import check_env
 from scipy import stats
 
 import softgrip_env  # noqa: F401  (registers the tasks)
-from softgrip_env.envs import disturbed_lift, near_limit, pick_place, stress_aware_grasp
+from softgrip_env.envs import disturbed_lift, lifting_ball, near_limit, pick_place, stress_aware_grasp
 from softgrip_env.envs.registration import ENV_IDS
 from softgrip_env.envs.scripted import run_episode
 from softgrip_env.experiments.headroom import BETTER_POLICIES, HEADROOM_IDS, open_loop
@@ -67,6 +67,32 @@ def test_load_fraction_range_is_validated_with_its_name_and_range():
         near_limit.NearLimitGraspEnv(load_fraction_range=(0.5, 0.2))
     with pytest.raises(TypeError, match="load_fraction_range=0.5 must be a"):
         near_limit.NearLimitGraspEnv(load_fraction_range=0.5)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "match"),
+    [
+        (
+            "SoftGrip/PickPlace-v0",
+            {"goal_lift_range_m": (0.01, 0.08)},
+            r"goal_lift_range_m\[1\]=0\.08 .*\[0\.01, 0\.06\] m",
+        ),
+        (
+            "SoftGrip/StressAwareGrasp-v0",
+            {"finger_limit_pressure_range_pa": (30e3, 70e3)},
+            r"finger_limit_pressure_range_pa\[1\]=70000\.0 .*\[30000, 60000\] Pa",
+        ),
+        (
+            "SoftGrip/DisturbedLift-v0",
+            {"impulse_height_range_m": (-0.001, 0.01)},
+            r"impulse_height_range_m\[0\]=-0\.001",
+        ),
+    ],
+)
+def test_the_new_tasks_ranges_are_validated_naming_the_argument_value_and_range(env_id, kwargs, match):
+    """A range past its physical bound (the slide's 60 mm, p_max, a negative height) is refused by name."""
+    with pytest.raises(ValueError, match=match):
+        gym.make(env_id, **kwargs)
 
 
 # ---------------------------------------------------------------------------------------- PickPlace
@@ -213,18 +239,49 @@ def test_stress_aware_grasp_reports_the_surrogate_stresses_of_each_finger_agains
 
 
 def test_stress_aware_grasp_hold_counts_only_steps_within_the_limits():
-    """Full pressure breaks the finger limit (drawn at or below the free finger's stress at 60 kPa, and
-    contact adds to it), so the hold never starts however the object is lifted; the overstress cost
-    is charged."""
+    """Full pressure and a full-speed lift raise the object past 20 mm, but full pressure breaks the
+    finger limit (drawn at or below the free finger's stress at 60 kPa, and contact adds to it), so the
+    hold never starts; the overstress cost is charged on those steps."""
     env = gym.make("SoftGrip/StressAwareGrasp-v0")
     env.reset(seed=0)
     a = np.ones(4, dtype=np.float32)
+    highest_m = 0.0
     for _ in range(150):
         _, _, terminated, _, info = env.step(a)
+        highest_m = max(highest_m, info["object_height_m"])
+        assert info["within_stress_limits"] or (info["hold_time_s"] == 0.0 and info["reward_overstress"] < 0.0)
         if terminated:
             break
-    assert not info["within_stress_limits"] and info["hold_time_s"] == 0.0 and not info["is_success"]
-    assert info["reward_overstress"] < 0.0
+    assert highest_m >= lifting_ball.SUCCESS_HEIGHT_M  # lifted: the height alone would have started the hold
+    assert not info["within_stress_limits"] and not info["is_success"]
+
+
+def _first_success(env: gym.Env, policy, seeds: range) -> tuple[int, dict, list[dict]]:
+    """The first seed on which ``policy`` succeeds, the info of its first successful step and all infos."""
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        infos = []
+        for step in range(env.spec.max_episode_steps):
+            obs, _, terminated, truncated, info = env.step(policy(obs, step))
+            infos.append(info)
+            if info["is_success"]:
+                return seed, info, infos
+            if terminated or truncated:
+                break
+    raise AssertionError(f"no success on seeds {seeds}")
+
+
+def test_pick_place_success_is_a_one_second_stay_within_the_tolerance_of_the_goal():
+    """At the first successful step of the goal-steered lift, the last 1 s (50 steps) all lay within
+    5 mm of the goal and the step before them did not (the success comes as soon as the stay is long
+    enough), and the reached reward was paid on each of those steps."""
+    env = gym.make("SoftGrip/PickPlace-v0")
+    _, info, infos = _first_success(env, BETTER_POLICIES["SoftGrip/PickPlace-v0"](env), range(5))
+    steps = round(lifting_ball.SUCCESS_HOLD_S / env.unwrapped.ctrl_dt_s)
+    assert all(i["goal_distance_m"] < pick_place.GOAL_TOLERANCE_M for i in infos[-steps:])
+    assert all(i["reward_reached"] == 1.0 for i in infos[-steps:])
+    assert infos[-steps - 1]["goal_distance_m"] >= pick_place.GOAL_TOLERANCE_M
+    assert info["hold_time_s"] == pytest.approx(lifting_ball.SUCCESS_HOLD_S)
 
 
 # ---------------------------------------------------------------------------------------- DisturbedLift
@@ -250,6 +307,18 @@ def test_disturbed_lift_impulses_jerk_the_servo_target_only_inside_the_drawn_win
     assert len(times) == math.ceil(disturbed_lift.DISTURBANCE_DURATION_S * info["impulse_rate_hz"] - 1e-9)
     assert start - 1e-9 <= min(times) and max(times) < end
     assert jump_m > 1e-3  # the impulses show in the observation: 1 mm is a fifth of the smallest
+
+
+def test_disturbed_lift_success_comes_a_second_after_the_disturbance_with_the_object_up():
+    """Waiting the impulses out and lifting afterwards succeeds no sooner than 1 s after the disturbance
+    ends, with the object's lowest point at least 20 mm above the plate through that last second."""
+    env = gym.make("SoftGrip/DisturbedLift-v0")
+    _, info, infos = _first_success(env, BETTER_POLICIES["SoftGrip/DisturbedLift-v0"](env), range(5))
+    dt_s = env.unwrapped.ctrl_dt_s
+    assert len(infos) * dt_s >= info["disturbance_end_s"] + lifting_ball.SUCCESS_HOLD_S - 1e-9
+    steps = round(lifting_ball.SUCCESS_HOLD_S / dt_s)
+    assert min(i["object_height_m"] for i in infos[-steps:]) >= lifting_ball.SUCCESS_HEIGHT_M
+    assert any(i["impulse"] for i in infos)  # the disturbance happened in this episode
 
 
 # ---------------------------------------------------------------------------------------- headroom

@@ -126,6 +126,17 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
         self.object_limit_force_range_n = check_range(
             "object_limit_force_range_n", object_limit_force_range_n, 1e-3, 100.0, "N"
         )
+        lowest = surrogates.evaluate(self.finger_limit_pressure_range_pa[0], self.object_limit_force_range_n[0])
+        lowest["finger_vm_max_pa"] = surrogates.evaluate(self.finger_limit_pressure_range_pa[0], 0.0)[
+            "finger_vm_max_pa"
+        ]
+        for quantity in ("finger_vm_max_pa", "ball_stress_max_pa"):
+            if not float(lowest[quantity]) > 0.0:  # the surrogates rise with pressure and force
+                raise ValueError(
+                    f"the surrogates give {quantity}={float(lowest[quantity])!r} at the ranges' low ends "
+                    f"({self.finger_limit_pressure_range_pa[0]} Pa, {self.object_limit_force_range_n[0]} N): a limit "
+                    f"must be > 0 Pa; raise finger_limit_pressure_range_pa or object_limit_force_range_n"
+                )
         self.finger_stress_limit_pa = float("inf")
         self.object_stress_limit_pa = float("inf")
         self._finger_stress_pa = np.zeros(self.n_fingers)

@@ -51,7 +51,12 @@ def test_fem_users_never_load_gymnasium_or_mujoco():
 
 def test_the_tasks_are_registered_whichever_of_softgrip_env_and_gymnasium_is_imported_first():
     ids = "print(sorted(k for k in gymnasium.registry if k.startswith('SoftGrip/')))"
-    expected = "['SoftGrip/Grasp-v0', 'SoftGrip/LiftingBall-v0', 'SoftGrip/StaticBall-v0']"
+    expected = str(
+        sorted(
+            f"SoftGrip/{name}-v0"
+            for name in ("StaticBall", "LiftingBall", "Grasp", "PickPlace", "StressAwareGrasp", "DisturbedLift")
+        )
+    )
     assert _fresh(f"import softgrip_env, gymnasium; {ids}") == expected
     assert _fresh(f"import gymnasium, softgrip_env; {ids}") == expected
     assert _fresh(f"import softgrip_env; import gymnasium.spaces as spaces; import gymnasium; {ids}") == expected

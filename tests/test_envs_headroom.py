@@ -120,6 +120,7 @@ def test_pick_place_goals_are_the_object_centre_and_a_point_drawn_above_its_star
     parts = u.split_observation(obs)
     expected = parts["object_pos_m"] + np.array([0.0, 0.0, parts["mount_height_m"][0]])
     np.testing.assert_allclose(obs["achieved_goal"], expected, rtol=0, atol=1e-15)
+    # rel 1e-6 (pytest's default) is ample: the env's square root of a sum against numpy's norm, same values
     assert info["goal_distance_m"] == pytest.approx(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
 
 
@@ -233,6 +234,7 @@ def test_stress_aware_grasp_reports_the_surrogate_stresses_of_each_finger_agains
     np.testing.assert_allclose(info["finger_stress_max_pa"], expected["finger_vm_max_pa"], rtol=1e-12)
     np.testing.assert_allclose(info["object_stress_max_pa"], expected["ball_stress_max_pa"], rtol=1e-12)
     fractions = u.split_observation(obs)["stress_limit_fraction"]
+    # rtol 1e-7 (numpy's default): one division, against the env's same division of the same values
     np.testing.assert_allclose(fractions[:3], info["finger_stress_max_pa"] / info["finger_stress_limit_pa"])
     np.testing.assert_allclose(fractions[3:], info["object_stress_max_pa"] / info["object_stress_limit_pa"])
     assert info["within_stress_limits"] == bool(fractions.max() <= 1.0)
@@ -281,7 +283,7 @@ def test_pick_place_success_is_a_one_second_stay_within_the_tolerance_of_the_goa
     assert all(i["goal_distance_m"] < pick_place.GOAL_TOLERANCE_M for i in infos[-steps:])
     assert all(i["reward_reached"] == 1.0 for i in infos[-steps:])
     assert infos[-steps - 1]["goal_distance_m"] >= pick_place.GOAL_TOLERANCE_M
-    assert info["hold_time_s"] == pytest.approx(lifting_ball.SUCCESS_HOLD_S)
+    assert info["hold_time_s"] == pytest.approx(lifting_ball.SUCCESS_HOLD_S)  # 50 steps x 0.02 s, float rounding
 
 
 # ---------------------------------------------------------------------------------------- DisturbedLift
@@ -299,6 +301,7 @@ def test_disturbed_lift_impulses_jerk_the_servo_target_only_inside_the_drawn_win
         ctrl_m = float(u.data.ctrl[u._lift_id])
         if info["impulse"]:
             times.append(k * u.ctrl_dt_s)
+            # 1e-15 m: the same float64 addition (inside the slide's range, so no clipping)
             assert ctrl_m == pytest.approx(info["mount_target_m"] + info["impulse_height_m"], abs=1e-15)
         else:
             assert ctrl_m == info["mount_target_m"]

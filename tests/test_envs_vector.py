@@ -11,7 +11,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import softgrip_env  # noqa: F401  (registers the tasks)
-from softgrip_env.envs.registration import ENV_IDS
+from softgrip_env.envs.registration import BATCHED_ENV_IDS
 from softgrip_env.envs.vector import GraspVectorEnv, LiftingBallVectorEnv, SoftGripVectorEnv
 
 N_WORLDS = 3
@@ -70,7 +70,7 @@ def _run_both(single, batched, actions, inject=None):
     return ends, force
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", BATCHED_ENV_IDS)
 def test_batched_vector_env_follows_single_envs_bit_for_bit_across_autoresets(env_id):
     """World i of the batched env is a single env seeded ``seed + i`` in a SyncVectorEnv: observations,
     rewards, flags and infos agree to the last bit (no tolerance: the batch runs ``mj_step`` on the
@@ -217,7 +217,7 @@ def test_results_do_not_depend_on_the_thread_count():
 
 
 # ---------------------------------------------------------------------------------------- Gymnasium's API
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", BATCHED_ENV_IDS)
 def test_vector_api_spaces_metadata_and_determinism(env_id):
     """What Gymnasium asks of a vector env (it has no ``check_env`` for vector envs; these are its
     checks' vector counterparts): batched spaces of the single env's, ``autoreset_mode`` NEXT_STEP in

@@ -25,7 +25,7 @@ NAMESPACE = "SoftGrip"
 # scripted ramp-then-lift at 60 kPa returns about 700 (tests/test_envs_vector.py checks both).
 # StaticBall defines no success: no threshold.
 _VECTOR = "softgrip_env.envs.vector"
-_TASKS: tuple[tuple[str, str, str, int, float | None, dict[str, Any]], ...] = (
+_TASKS: tuple[tuple[str, str, str | None, int, float | None, dict[str, Any]], ...] = (
     ("StaticBall-v0", "softgrip_env.envs.static_ball:StaticBallEnv", f"{_VECTOR}:StaticBallVectorEnv", 200, None, {}),
     (
         "LiftingBall-v0",
@@ -39,14 +39,19 @@ _TASKS: tuple[tuple[str, str, str, int, float | None, dict[str, Any]], ...] = (
 )
 
 # Tasks with headroom (issue 14): objects drawn near the grip limit (softgrip_env/envs/near_limit.py),
-# on which the open-loop 60 kPa ramp-then-lift succeeds on fewer than half of the episodes.
+# on which the open-loop 60 kPa ramp-then-lift succeeds on fewer than half of the episodes. They have
+# no batched vector env yet (gym.make_vec gives Gymnasium's SyncVectorEnv of single envs) and no
+# reward_threshold (success is a state rule there, not a return).
 _TASKS += (
-    ("PickPlace-v0", "softgrip_env.envs.pick_place:PickPlaceEnv", 400, {}),
-    ("StressAwareGrasp-v0", "softgrip_env.envs.stress_aware_grasp:StressAwareGraspEnv", 400, {}),
-    ("DisturbedLift-v0", "softgrip_env.envs.disturbed_lift:DisturbedLiftEnv", 400, {}),
+    ("PickPlace-v0", "softgrip_env.envs.pick_place:PickPlaceEnv", None, 400, None, {}),
+    ("StressAwareGrasp-v0", "softgrip_env.envs.stress_aware_grasp:StressAwareGraspEnv", None, 400, None, {}),
+    ("DisturbedLift-v0", "softgrip_env.envs.disturbed_lift:DisturbedLiftEnv", None, 400, None, {}),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)
+
+BATCHED_ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{row[0]}" for row in _TASKS if row[2] is not None)
+"""The ids that have a native batched vector env (``vectorization_mode="vector_entry_point"``)."""
 
 
 def register_all() -> None:

@@ -44,6 +44,7 @@ def _run(args, spec, out) -> int:
     args.self_contact = args.gravity = args.base_plate = None
     args.stall_iterations = spec.stall_iterations
     args.secant_retry = spec.secant_retry
+    args.self_contact_search = spec.self_contact_search
     return sweep_command.run_from_args(args)
 
 

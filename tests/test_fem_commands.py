@@ -73,24 +73,48 @@ def test_load_case_sets_the_switches_and_each_switch_overrides_it():
 
 
 def test_the_solver_guards_reach_the_config_and_the_shipped_rs40_specs_use_them():
-    """``--stall-iterations`` and ``--secant-retry`` set the Newton settings of the sweep (and so
-    its fingerprint); the shipped physical RS 40 mm specs run with both, the other shipped
-    sweeps with neither, so their fingerprints stay those they were solved with."""
+    """``--stall-iterations``, ``--secant-retry`` and ``--self-contact-search`` reach the sweep's
+    configuration (and so its fingerprint, each only when not at its default); the shipped
+    physical RS 40 mm specs run with all three, the other shipped sweeps with none, so their
+    fingerprints stay those they were solved with."""
     from softgrip_env.fem.shipped import shipped_set
 
     plain = sweep_command.config_from_args(_parse(sweep_command, ["--load-case", "physical", "--spacing-mm", "40"]))
     guarded = sweep_command.config_from_args(
         _parse(
             sweep_command,
-            ["--load-case", "physical", "--spacing-mm", "40", "--stall-iterations", "3", "--secant-retry"],
+            [
+                "--load-case",
+                "physical",
+                "--spacing-mm",
+                "40",
+                "--stall-iterations",
+                "3",
+                "--secant-retry",
+                "--self-contact-search",
+                "robust",
+            ],
         )
     )
-    assert (guarded.newton.stall_iterations, guarded.newton.secant_retry) == (3, True)
-    assert (plain.newton.stall_iterations, plain.newton.secant_retry) == (0, False)
+    assert (guarded.newton.stall_iterations, guarded.newton.secant_retry, guarded.self_contact_search) == (
+        3,
+        True,
+        "robust",
+    )
+    assert (plain.newton.stall_iterations, plain.newton.secant_retry, plain.self_contact_search) == (
+        0,
+        False,
+        "nearest-4",
+    )
+    assert "self_contact_search" not in plain.to_dict() and "self_contact_search" in guarded.to_dict()
     for spec in shipped_set("physical") + shipped_set("paper"):
         hard = spec.load_case == "physical" and spec.spacing_mm == 40.0
-        newton = spec.config().newton
-        assert (newton.stall_iterations > 0, newton.secant_retry) == (hard, hard), spec
+        c = spec.config()
+        assert (c.newton.stall_iterations > 0, c.newton.secant_retry, c.self_contact_search == "robust") == (
+            hard,
+            hard,
+            hard,
+        ), spec
     rs40 = next(s for s in shipped_set("physical") if s.spacing_mm == 40.0 and s.ball == "bonded")
     assert rs40.config().fingerprint() == guarded.fingerprint()
 

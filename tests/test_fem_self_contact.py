@@ -189,3 +189,51 @@ def test_newton_converges_quadratically_with_the_walls_in_contact(pressed_small_
     for a, b in zip(r[:-1], r[1:], strict=False):
         if b > 1e-13:  # below that the round-off floor of |R| sets the ratio
             assert np.log(b) / np.log(a) >= 1.6, logs[-1].residual_ratios
+
+
+def test_an_overlapping_point_behind_a_concave_seam_stays_in_contact_under_the_robust_search():
+    """Two flush blocks; the lower one's top face is folded into a shallow valley (slope 0.05)
+    along a seam between two of its faces, and the upper block is pressed 10 um into it and
+    shifted so that one column of its Gauss points sits over the seam. Those points project just
+    outside both faces of the seam (by about 10 um x 0.05 = 0.5 um): the default search
+    (``nearest-4``, a 1e-9 edge tolerance) drops them from the contact, overlap and all, which
+    makes the penalty energy jump as a point crosses the seam; the robust search keeps every
+    overlapping point. Shifting the upper block from 1 um before the seam to 1 um past it changes
+    the robust energy by under 0.5 % (measured 0.15 %: the valley's slope), the default one's by
+    more than 2 % (measured 3.8 %: a column of 9 of the 81 points dropped)."""
+    nodes, faces, side, blocks = _two_blocks(n_xy=3, gap_m=0.0)
+    walls = pair_facing_faces(faces, nodes, side, window_m=2.5e-3)
+    seam_x = 2e-3 / 3
+    top_a = np.unique(faces.face_dofs[side == 0])
+    slope, overlap = 0.05, 1e-5
+    gauss_x_b = faces.x_ref[side == 1][..., 0]
+    # the upper block's Gauss point nearest the seam, moved onto it
+    shift = seam_x - gauss_x_b.ravel()[np.argmin(np.abs(gauss_x_b.ravel() - seam_x))]
+
+    def state(dx: float) -> np.ndarray:
+        u = np.zeros_like(nodes)
+        u[top_a, 2] = slope * np.abs(nodes[top_a, 0] - seam_x)
+        u[blocks[1], 0] = shift + dx
+        u[blocks[1], 2] = -overlap
+        return u
+
+    n_robust = {}
+    for search in ("nearest-4", "robust"):
+        ev = evaluate(SelfContactLaw(PENALTY, search=search), walls, state(0.0), nodes, tangent=False)
+        n_robust[search] = ev.n_active
+    # every point of the upper face overlaps the valley (it sits 10 um below the valley's bottom):
+    # under the robust search all of them count in their pass
+    n_upper = int(faces.da[side == 1].size)
+    upper_active = n_robust["robust"] - int(faces.da[side == 0].size)
+    assert upper_active >= n_upper
+    assert n_robust["nearest-4"] < n_robust["robust"]
+
+    def energy_change(search: str) -> float:
+        e = [
+            evaluate(SelfContactLaw(PENALTY, search=search), walls, state(dx), nodes, tangent=False).energy_j
+            for dx in (-1e-6, 1e-6)
+        ]
+        return abs(e[1] - e[0]) / (0.5 * (e[0] + e[1]))
+
+    assert energy_change("robust") <= 0.005
+    assert energy_change("nearest-4") >= 0.02

@@ -49,6 +49,28 @@ whose closest face is outside its slave face's window is not searched there; the
 default, on top of the faces' own size) is twice what the walls slide relative to each other:
 nodes that faced each other at rest have moved apart along the walls by up to 2.0 mm at 60 kPa
 (1.3 mm at 30 kPa; physical free finger, coarse mesh).
+
+Search
+------
+Two choices make the penalty energy discontinuous, and a discontinuity stalls Newton's line
+search once the residual is small (found on the physical RS 40 mm static-ball sweep at 47.5-50
+kPa: a plateau at |R|/|f| = 5.5e-6 with every other point settled):
+
+* only the ``candidate_faces`` master faces whose current centres are nearest the slave face's
+  centre are searched, so a face that drops out of that list as the walls slide takes its points'
+  contact with it, overlap and all (there, 4 candidates missed 2 of 328 overlapping points, 0.6 %
+  of the penalty energy; 6, 9 or all 26 of the window found the same 328);
+* a point counts only where its projection lies on a face (``0 <= xi, eta <= 1``). Behind a
+  concave kink between two faces (the C0 seam of two biquadratic faces) an overlapping point
+  projects just outside both, by a distance of order ``|g|`` times the kink angle, and drops out
+  (there, a 1.8 um overlap at 2e-5 outside one face and 1e-9 outside the other).
+
+:data:`SEARCHES` names the settings: ``"nearest-4"`` (4 candidates, a 1e-9 edge tolerance: the
+shipped physical sweeps were solved with it) and ``"robust"`` (9 candidates, the 3 x 3 faces
+around the slave face, and an edge tolerance of 0.02 of a face, over which the projection onto the
+face's own biquadratic extension is kept: the residual and the exact tangent are those of that
+extension, so the energy stays continuous across the seam). A point that slides past the wall's
+physical edge still drops out (beyond the tolerance).
 """
 
 from __future__ import annotations
@@ -67,10 +89,14 @@ DEFAULT_WINDOW_M = 4.0e-3
 
 _PROJECTION_ITERATIONS = 12
 NEAREST_FACES = 4
-"""Candidate faces searched per slave face: those of its window whose current centres are
-nearest (a slave face's points lie within one face size of each other, so their closest points
+"""Candidate faces searched per slave face by default: those of its window whose current centres
+are nearest (a slave face's points lie within one face size of each other, so their closest points
 lie on the nearest few faces of the facing wall)."""
 _INSIDE_TOL = 1e-9
+
+SEARCHES: dict[str, tuple[int, float]] = {"nearest-4": (NEAREST_FACES, _INSIDE_TOL), "robust": (9, 0.02)}
+"""Named contact searches: (candidate faces, edge tolerance in face coordinates); see "Search"."""
+DEFAULT_SEARCH = "nearest-4"
 
 
 def _lagrange(t: np.ndarray):
@@ -240,14 +266,18 @@ class SelfContactLaw:
 
     Attributes:
         penalty_pa_m: eps (Pa/m = N/m^3).
+        search: a named contact search of :data:`SEARCHES` (see the module docstring).
     """
 
     penalty_pa_m: float
+    search: str = DEFAULT_SEARCH
 
     def __post_init__(self) -> None:
         v = self.penalty_pa_m
         if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
             raise ValueError(f"penalty_pa_m={v!r} is invalid: valid range is (0, inf)")
+        if self.search not in SEARCHES:
+            raise ValueError(f"search={self.search!r} is invalid: valid values are {tuple(SEARCHES)}")
 
 
 @dataclass
@@ -281,11 +311,12 @@ class SelfContactEval:
         return self.pairs.size > 0
 
 
-def _project(points: np.ndarray, xm: np.ndarray):
+def _project(points: np.ndarray, xm: np.ndarray, edge_tolerance: float = _INSIDE_TOL):
     """Closest points on biquadratic faces: ``points`` (P, 3), face nodes ``xm`` (P, 9, 3).
 
     Newton on the two face coordinates from the face centre, stopped when every step is below
-    1e-12 (faces of a few mm: well under a nanometre). Returns (xi, eta, inside mask).
+    1e-12 (faces of a few mm: well under a nanometre). Returns (xi, eta, inside mask): inside
+    where both coordinates lie within ``edge_tolerance`` of [0, 1].
     """
     xi = np.full(points.shape[0], 0.5)
     eta = np.full(points.shape[0], 0.5)
@@ -311,7 +342,8 @@ def _project(points: np.ndarray, xm: np.ndarray):
         pinned = (np.abs(xi - 0.5) >= 1.0) | (np.abs(eta - 0.5) >= 1.0)
         if np.all(((np.abs(dxi) < 1e-12) & (np.abs(deta) < 1e-12)) | pinned):
             break
-    inside = (xi >= -_INSIDE_TOL) & (xi <= 1 + _INSIDE_TOL) & (eta >= -_INSIDE_TOL) & (eta <= 1 + _INSIDE_TOL)
+    tol = edge_tolerance
+    inside = (xi >= -tol) & (xi <= 1 + tol) & (eta >= -tol) & (eta <= 1 + tol)
     return xi, eta, inside
 
 
@@ -335,11 +367,12 @@ def evaluate(law: SelfContactLaw, walls: WallPairs, u_nodes: np.ndarray, nodes_m
     xs = faces.x_ref[wf] + np.matmul(faces.phi[wf], u_nodes[faces.dofs[wf]])  # (nw, nq, 3)
     nw, nq, _ = xs.shape
     cand_all = walls.slave_pairs[wf]  # (nw, K_all)
-    # search the NEAREST_FACES candidate faces whose current centres are nearest each slave face's
+    n_candidates, edge_tolerance = SEARCHES[law.search]
+    # search the n_candidates candidate faces whose current centres are nearest each slave face's
     centre_m = x_nodes[walls.grid_nodes[walls.master[np.maximum(cand_all, 0)], 4]]  # (nw, K_all, 3)
     dist_c = np.linalg.norm(centre_m - xs.mean(axis=1)[:, None, :], axis=-1)
     dist_c = np.where(cand_all >= 0, dist_c, np.inf)
-    kk = min(NEAREST_FACES, cand_all.shape[1])
+    kk = min(n_candidates, cand_all.shape[1])
     pick = np.argsort(dist_c, axis=1)[:, :kk]
     cand = np.take_along_axis(cand_all, pick, axis=1)
     valid = np.isfinite(np.take_along_axis(dist_c, pick, axis=1))
@@ -349,7 +382,7 @@ def evaluate(law: SelfContactLaw, walls: WallPairs, u_nodes: np.ndarray, nodes_m
     safe_pair = np.where(ok, pair_of, 0)
     mfaces = walls.master[safe_pair]
     xm = x_nodes[walls.grid_nodes[mfaces]]  # (P, 9, 3)
-    xi, eta, inside = _project(pts, xm)
+    xi, eta, inside = _project(pts, xm, edge_tolerance)
     n, nx, ne, *_ = face_basis(xi, eta)
     xproj = np.einsum("pa,pai->pi", n, xm)
     d = pts - xproj

@@ -31,6 +31,8 @@ class SweepSpec:
             (:attr:`~softgrip_env.fem.solver.NewtonSettings.stall_iterations`); 0: off.
         secant_retry: retry a failed increment from the secant predictor
             (:attr:`~softgrip_env.fem.solver.NewtonSettings.secant_retry`).
+        self_contact_search: the rib walls' contact search
+            (:attr:`~softgrip_env.fem.sweep_config.SweepConfig.self_contact_search`).
     """
 
     load_case: str
@@ -40,6 +42,7 @@ class SweepSpec:
     mesh: str = "default"
     stall_iterations: int = 0
     secant_retry: bool = False
+    self_contact_search: str = "nearest-4"
 
     @property
     def file_name(self) -> str:
@@ -69,6 +72,7 @@ class SweepSpec:
             ball=self.ball,
             pressures_pa=tuple(p * units.KPA for p in self.pressures_kpa),
             mesh=self.mesh,
+            **({"self_contact_search": self.self_contact_search} if self.self_contact_search != "nearest-4" else {}),
             **kwargs,
         )
 
@@ -78,11 +82,21 @@ def shipped_set(load_case: str) -> tuple[SweepSpec, ...]:
     specs = [SweepSpec(load_case, None)]
     for ball in ("bonded", "free"):
         for rs in (30.0, 35.0, 40.0):
-            # the physical RS 40 mm sweeps stall in their line search at 45-50 kPa from the tangent
-            # predictor (NewtonSettings.stall_iterations, .secant_retry): the guard cuts such an
-            # increment at once and the retry solves it from the secant start
+            # the physical RS 40 mm sweeps stalled at 45-50 kPa with the default self-contact search
+            # (an overlapping point that drops out at a seam between faces: see the "Search" section
+            # of softgrip_env.fem.self_contact); they use the robust search, and the stall guard and
+            # secant retry (NewtonSettings) so that a hard increment is cut or restarted at once
             hard = load_case == "physical" and rs == 40.0
-            specs.append(SweepSpec(load_case, rs, ball, stall_iterations=3 if hard else 0, secant_retry=hard))
+            specs.append(
+                SweepSpec(
+                    load_case,
+                    rs,
+                    ball,
+                    stall_iterations=3 if hard else 0,
+                    secant_retry=hard,
+                    self_contact_search="robust" if hard else "nearest-4",
+                )
+            )
     return tuple(specs)
 
 

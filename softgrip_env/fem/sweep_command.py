@@ -179,6 +179,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="retry an increment that fails from the tangent predictor once from the secant predictor",
     )
+    parser.add_argument(
+        "--self-contact-search",
+        choices=("nearest-4", "robust"),
+        default=None,
+        help="the rib walls' contact search (default nearest-4, as the shipped sweeps; robust has no "
+        "discontinuity at the seams between faces)",
+    )
     parser.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint and start over")
     parser.add_argument("--vtu", default=None, help="also write the last step's fields to this VTU file")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -204,6 +211,9 @@ def config_from_args(args: argparse.Namespace):
         value = getattr(args, name, None)
         if value is not None:
             kwargs[name] = value
+    search = getattr(args, "self_contact_search", None)
+    if search is not None:
+        kwargs["self_contact_search"] = search
     stall, retry = getattr(args, "stall_iterations", 0), getattr(args, "secant_retry", False)
     if stall or retry:
         kwargs["newton"] = NewtonSettings(stall_iterations=stall, secant_retry=retry)

@@ -96,6 +96,10 @@ class SweepConfig:
         normal_penalty_pa_m: contact penalty (Pa/m); None for ``5 E0 / wall thickness``.
         solver: linear solver backend (see :mod:`softgrip_env.fem.linear_solvers`).
         newton: Newton tolerances and load-step control.
+        self_contact_search: the rib walls' contact search, a name of
+            :data:`softgrip_env.fem.self_contact.SEARCHES`: ``"nearest-4"`` (the default, with which
+            the shipped physical sweeps were solved) or ``"robust"`` (no discontinuity at the seams
+            between faces; see that module's "Search").
     """
 
     geometry: FingerGeometry = field(default_factory=FingerGeometry)
@@ -116,6 +120,7 @@ class SweepConfig:
     gravity: bool = False
     base_plate: bool = False
     self_contact_penalty_factor: float = 10.0
+    self_contact_search: str = "nearest-4"
 
     @classmethod
     def for_load_case(cls, load_case: str, **kwargs) -> SweepConfig:
@@ -198,6 +203,12 @@ class SweepConfig:
             # spoils the conditioning of the tangent
             check_real("self_contact_penalty_factor", self.self_contact_penalty_factor, 0.0, 1000.0, lo_open=True),
         )
+        from softgrip_env.fem.self_contact import SEARCHES
+
+        if self.self_contact_search not in SEARCHES:
+            raise ValueError(
+                f"self_contact_search={self.self_contact_search!r} is invalid: valid values are {tuple(SEARCHES)}"
+            )
         if self.self_contact and self.element != "hex27":
             raise ValueError(f"element={self.element!r} is invalid with self_contact=True: valid values are ('hex27',)")
         if self.radial_spacing_m is not None:
@@ -251,7 +262,10 @@ class SweepConfig:
         from softgrip_env.fem.self_contact import SelfContactLaw
 
         e0 = self.material.initial_youngs_modulus_pa
-        return SelfContactLaw(penalty_pa_m=self.self_contact_penalty_factor * e0 / self.geometry.wall_thickness_m)
+        return SelfContactLaw(
+            penalty_pa_m=self.self_contact_penalty_factor * e0 / self.geometry.wall_thickness_m,
+            search=self.self_contact_search,
+        )
 
     def plate_z_m(self) -> float | None:
         """Height of the base plate's top face in the finger frame (m): the bottom of the ball; None
@@ -317,6 +331,10 @@ class SweepConfig:
             "normal_penalty_pa_m": self.penalty_pa_m() if self.radial_spacing_m is not None else None,
             "newton": self.newton.fingerprint_dict(),
         }
+        if self.self_contact and self.self_contact_search != "nearest-4":
+            # only when not the default, so that the sweeps solved before the choice existed keep
+            # their fingerprints
+            d["self_contact_search"] = self.self_contact_search
         return d
 
     def fingerprint(self) -> str:

@@ -79,6 +79,11 @@ from softgrip_env.render import FrameRenderer
 RENDER_MODES = ("rgb_array", "depth_array")
 """``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
 
+OBS_MODES = ("state", "dict", "pixels", "state+pixels")
+"""``obs_mode`` values (see :class:`SoftGripEnv`)."""
+REWARD_MODES = ("dense", "sparse")
+"""``reward_mode`` values (see :class:`SoftGripEnv`)."""
+
 UNSTABLE_WARNINGS = DIVERGENCE_WARNINGS
 """MuJoCo warnings that mean the simulation diverged (:data:`softgrip_env.mjcf.queries.DIVERGENCE_WARNINGS`)."""
 
@@ -149,6 +154,16 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         width: frame width (pixels).
         height: frame height (pixels).
         camera: named camera to render from (``softgrip_env.mjcf.names.CAMERAS``).
+        obs_mode: what ``reset`` and ``step`` return as the observation (:data:`OBS_MODES`):
+            ``"state"`` (the default: the flat Box of ``observation_structure``), ``"dict"`` (one
+            Box per observation part, same values), ``"pixels"`` (an RGB frame from ``camera``,
+            uint8 (pixel_size, pixel_size, 3)) or ``"state+pixels"`` (a Dict of both). The frame is
+            rendered at the same instant as the state (after the step).
+        pixel_size: side of the pixel observation (pixels; 84 by default, as Atari-style agents
+            take).
+        reward_mode: ``"dense"`` (the default: the weighted terms) or ``"sparse"`` (1 on a step where
+            ``info["is_success"]`` holds, else 0; the terms stay in ``info``). Sparse needs a task
+            that defines success.
 
     Raises:
         TypeError: an unknown keyword argument (all unknown names are listed) or a wrongly typed one.
@@ -175,6 +190,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         width: int = 320,
         height: int = 240,
         camera: str = "front",
+        obs_mode: str = "state",
+        pixel_size: int = 84,
+        reward_mode: str = "dense",
         **unknown: Any,
     ) -> None:
         if unknown:
@@ -194,6 +212,23 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 raise TypeError(f"{label}={value!r} must be an integer in 16..{top} (pixels)")
             if not 16 <= value <= top:
                 raise ValueError(f"{label}={value!r} is invalid: valid range is integers 16..{top} (pixels)")
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"obs_mode={obs_mode!r} is invalid: valid values are {OBS_MODES}")
+        if obs_mode != "state" and not self.PRESENTS_OBS_MODES:
+            raise ValueError(f"obs_mode={obs_mode!r} is invalid for {type(self).__name__}: valid values are ('state',)")
+        if reward_mode not in REWARD_MODES:
+            raise ValueError(f"reward_mode={reward_mode!r} is invalid: valid values are {REWARD_MODES}")
+        if reward_mode == "sparse" and not self.DEFINES_SUCCESS:
+            raise ValueError(
+                f"reward_mode='sparse' is invalid for {type(self).__name__}, which defines no success: "
+                "valid values are ('dense',)"
+            )
+        top_px = min(MAX_RENDER_SIZE_PX)
+        if not is_integer(pixel_size):
+            raise TypeError(f"pixel_size={pixel_size!r} must be an integer in 16..{top_px} (pixels)")
+        if not 16 <= pixel_size <= top_px:
+            raise ValueError(f"pixel_size={pixel_size!r} is invalid: valid range is integers 16..{top_px} (pixels)")
+        self.obs_mode, self.reward_mode, self.pixel_size = obs_mode, reward_mode, int(pixel_size)
         self._ctrl_dt_s, self._sim_dt_s, self._n_substeps = _timing(ctrl_dt_s, sim_dt_s, finger_model)
 
         self.finger_model = finger_model
@@ -242,6 +277,11 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         offset = sum(self.observation_structure[k] for k in names_in_order[:start])
         self._obs_kinematics_slice = slice(offset, offset + sum(self.observation_structure[k] for k in kin_parts))
         self.observation_space = spaces.Box(self._obs_low.copy(), self._obs_high.copy(), dtype=np.float64)
+        self.state_observation_space = self.observation_space
+        """The flat state Box, whatever ``obs_mode`` presents."""
+        self._pixel_renderer: FrameRenderer | None = None
+        if obs_mode != "state":
+            self.observation_space = self._mode_space(obs_mode)
         self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
         self._half_max_pressure_pa: float = 0.5 * self.max_pressure_pa
 
@@ -260,14 +300,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._bind_views()
 
     # ------------------------------------------------------------------ copies
-    _UNCOPIED: ClassVar[tuple[str, ...]] = ("_renderer",)
+    _UNCOPIED: ClassVar[tuple[str, ...]] = ("_renderer", "_pixel_renderer")
     """Attributes a copy does not take: the renderer (a GL context) is made again on the copy's first render."""
 
     def __getstate__(self) -> dict[str, Any]:
         """The env's attributes for pickle, deepcopy and cloudpickle, less the renderer and the views
         into ``MjData`` (made again by ``__setstate__`` on the copy's own buffers)."""
         state = {k: v for k, v in self.__dict__.items() if k not in self._view_names and k not in self._UNCOPIED}
-        state["_renderer"] = None
+        state["_renderer"] = state["_pixel_renderer"] = None
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -552,7 +592,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = self._finish_obs()
         info = self._get_info()
         self._last_obs, self._last_info = obs, info
-        return obs.copy(), dict(info)
+        return self._present(obs), dict(info)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Advance one control period.
@@ -594,7 +634,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             reward += value
         terminated = bool(self._terminated())
         self._last_obs, self._last_info = obs, info
-        return obs.copy(), reward, terminated, False, info
+        if self.reward_mode == "sparse":
+            reward = 1.0 if info["is_success"] else 0.0
+        return self._present(obs), reward, terminated, False, info
 
     def render(self) -> np.ndarray | None:
         """The current frame from ``camera``: RGB (height, width, 3) uint8, or depth (height, width) float32 in m."""
@@ -612,6 +654,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._pixel_renderer is not None:
+            self._pixel_renderer.close()
+            self._pixel_renderer = None
 
     # ------------------------------------------------------------------ actions
     def _check_action(self, action: Any) -> list[float]:
@@ -721,7 +766,45 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             info[key] = 0.0
         info["sim_unstable"] = True
         info["mujoco_warnings"] = dict(self._unstable_warnings)
-        return self._last_obs.copy(), 0.0, False, True, info
+        return self._present(self._last_obs), 0.0, False, True, info
+
+    # ------------------------------------------------------------------ observation modes
+    PRESENTS_OBS_MODES: ClassVar[bool] = True
+    """Whether the task offers the :data:`OBS_MODES` (a task whose observation is already a Dict,
+    the goal-conditioned one, offers its own only)."""
+    DEFINES_SUCCESS: ClassVar[bool] = False
+    """Whether ``info["is_success"]`` is defined (needed by ``reward_mode="sparse"``)."""
+
+    def _mode_space(self, obs_mode: str) -> spaces.Space:
+        state = self.state_observation_space
+        pixels = spaces.Box(0, 255, (self.pixel_size, self.pixel_size, 3), dtype=np.uint8)
+        if obs_mode == "dict":
+            parts: dict[str, spaces.Space] = {}
+            start = 0
+            for name, size in self.observation_structure.items():
+                lo, hi = self._obs_low[start : start + size], self._obs_high[start : start + size]
+                parts[name] = spaces.Box(lo, hi, dtype=np.float64)
+                start += size
+            return spaces.Dict(parts)
+        if obs_mode == "pixels":
+            return pixels
+        return spaces.Dict({"state": state, "pixels": pixels})
+
+    def _pixels(self) -> np.ndarray:
+        if self._pixel_renderer is None:
+            self._pixel_renderer = FrameRenderer(self.model, self.pixel_size, self.pixel_size, fast=True)
+        return self._pixel_renderer.rgb(self.data, self.camera)
+
+    def _present(self, obs: np.ndarray) -> Any:
+        """The observation ``obs`` (the flat state) as ``obs_mode`` presents it (new arrays)."""
+        mode = self.obs_mode
+        if mode == "state":
+            return obs.copy()
+        if mode == "dict":
+            return {name: part.copy() for name, part in self.split_observation(obs).items()}
+        if mode == "pixels":
+            return self._pixels()
+        return {"state": obs.copy(), "pixels": self._pixels()}
 
 
 OBSERVATION_TERMS: tuple[ObservationTerm, ...] = (

@@ -173,6 +173,8 @@ class LiftingBallEnv(SoftGripEnv):
       and every reward are unchanged to the last bit; `scripts/env_reference.py`).
     """
 
+    DEFINES_SUCCESS: ClassVar[bool] = True
+
     SCENE: ClassVar[str] = "lifting_ball"
     HAS_LIFT: ClassVar[bool] = True
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS

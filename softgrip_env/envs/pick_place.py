@@ -109,6 +109,8 @@ class PickPlaceEnv(NearLimitGraspEnv):
     - v0: initial version (issue 14: tasks with headroom).
     """
 
+    PRESENTS_OBS_MODES: ClassVar[bool] = False  # its observation is the goal-conditioned Dict
+
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = DEFAULT_REWARD_WEIGHTS
     EPISODE_FIELDS: ClassVar[tuple[str, ...]] = (
         *NearLimitGraspEnv.EPISODE_FIELDS,

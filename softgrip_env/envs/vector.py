@@ -164,6 +164,12 @@ class SoftGripVectorEnv(VectorEnv):
                 f"render_mode={kwargs['render_mode']!r} is invalid for the batched vector env: valid value is None "
                 f"(render a single env, gym.make(id, render_mode=...))"
             )
+        for name, default in (("obs_mode", "state"), ("reward_mode", "dense")):
+            if kwargs.get(name, default) != default:
+                raise ValueError(
+                    f"{name}={kwargs[name]!r} is invalid for the batched vector env: valid value is {default!r} "
+                    f"(use gym.make_vec(id, num_envs, vectorization_mode='sync', {name}=...))"
+                )
         self._check_task_kwargs(kwargs)
         prototype = self.TASK(**kwargs)
         # deep copies of one constructed task: a world's task is a function of the arguments only (its

@@ -1,0 +1,267 @@
+"""A design study: every design through the stages ``sweep`` -> ``fit`` -> ``evaluate``, on an engine, cached.
+
+:func:`run_study` builds each stage's tasks from the results of the stage before, reads back the
+tasks the cache already holds, runs the rest on the engine and stores each result as it
+finishes, then assembles the table (:mod:`softgrip_env.designs.table`). The tasks and their keys:
+
+=========  =========================================  ==========================================
+stage      one task per                               key inputs (with the design's hash)
+=========  =========================================  ==========================================
+sweep      design x (free, and each spacing with      spacing (None: free), FEM pressures
+           ``ball_sweeps``)
+fit        design                                     finger model, the keys of its sweeps
+evaluate   design x spacing x object                  the fit's key, spacing, object, settings
+=========  =========================================  ==========================================
+
+The results depend only on the tasks' inputs, never on the engine or the order in which tasks
+finish: the same study gives the same table sequentially, on a local Ray instance and on a cluster.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from softgrip_env import units
+from softgrip_env.calibration.surrogates import StressSurrogates
+from softgrip_env.checks import check_real
+from softgrip_env.designs import fem_adapter
+from softgrip_env.designs.cache import STAGES, DiskCache, task_key
+from softgrip_env.designs.design import Design
+from softgrip_env.designs.engines import RayEngine, SequentialEngine, Task, TaskFn, timed
+from softgrip_env.designs.evaluate import EvaluationConfig, ObjectShape, evaluate_case
+from softgrip_env.designs.fitting import fit_design
+from softgrip_env.designs.table import study_rows
+from softgrip_env.mjcf.actuation import ActuationParams
+from softgrip_env.mjcf.finger_models import registry
+
+SPHERE_50_MM = ObjectShape(shape="sphere", size_m=(0.05, 0.05, 0.05))
+"""The paper's ball as an object: the default object of a study."""
+
+DEFAULT_FEM_PRESSURES_PA = (20e3, 40e3, 60e3)
+"""FEM sweep pressures of a study (Pa): three points over the paper's range, enough for the fit's gains."""
+
+_SWEEP_MEMORY_BYTES = {"coarse": 1 * 2**30, "default": 3 * 2**30, "fine": 8 * 2**30}
+"""Memory a Ray sweep task reserves per mesh level (bytes): the factorised tangent of the hex27 half
+model is about 0.3, 1.5 and 5 GiB (PARDISO's reported peak), plus the Python process."""
+_FIT_MEMORY_BYTES = 1 * 2**30
+_EVALUATE_MEMORY_BYTES = 512 * 2**20
+
+
+@dataclass(frozen=True, kw_only=True)
+class StudyConfig:
+    """What a study computes.
+
+    Attributes:
+        designs: the designs (distinct content hashes).
+        objects: the objects gripped at every spacing.
+        finger_model: the fast finger model fitted and evaluated (``registry.names()``).
+        fem_pressures_pa: pressures of every FEM sweep (Pa), ascending.
+        ball_sweeps: also sweep against the 50 mm ball at each spacing (fits the stiffness and
+            the contact stress surrogates; four times the FEM work of a three-spacing design).
+        evaluation: the ``evaluate`` stage's settings.
+    """
+
+    designs: tuple[Design, ...]
+    objects: tuple[ObjectShape, ...] = (SPHERE_50_MM,)
+    finger_model: str = registry.DEFAULT_FINGER_MODEL
+    fem_pressures_pa: tuple[float, ...] = DEFAULT_FEM_PRESSURES_PA
+    ball_sweeps: bool = False
+    evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
+
+    def __post_init__(self) -> None:
+        if not self.designs:
+            raise ValueError("designs=() is invalid: give at least one design")
+        hashes = [d.content_hash for d in self.designs]
+        dup = [h for h in hashes if hashes.count(h) > 1]
+        if dup:
+            names = [d.name for d in self.designs if d.content_hash == dup[0]]
+            raise ValueError(f"designs {names} are the same design (content hash {dup[0]}): give each once")
+        if not self.objects:
+            raise ValueError("objects=() is invalid: give at least one object")
+        registry.check_name(self.finger_model)
+        p = tuple(
+            check_real(f"fem_pressures_pa[{k}]", v, 0.0, 100e3, unit="Pa", lo_open=True)
+            for k, v in enumerate(self.fem_pressures_pa)
+        )
+        if not p or any(b <= a for a, b in zip(p, p[1:], strict=False)):
+            raise ValueError(f"fem_pressures_pa={self.fem_pressures_pa!r} is invalid: non-empty, strictly ascending")
+        object.__setattr__(self, "fem_pressures_pa", p)
+        for d in self.designs:
+            try:
+                fem_adapter.check_sweepable(d, p)
+            except ValueError as exc:
+                raise ValueError(f"design {d.name!r}: the FEM refuses its sweeps: {exc}") from exc
+
+
+@dataclass
+class StudyResult:
+    """The table and what it cost.
+
+    Attributes:
+        rows: one per design x spacing x object x pressure (:mod:`softgrip_env.designs.table`).
+        stages: per stage: ``tasks``, ``cache_hits``, ``computed``, ``wall_s``.
+        engine: the engine's description.
+        wall_s: the whole study (s).
+    """
+
+    rows: list[dict[str, Any]]
+    stages: dict[str, dict[str, Any]]
+    engine: dict[str, Any]
+    wall_s: float
+
+
+def execute_task(task: Task) -> dict[str, Any]:
+    """Run one task (in whatever process the engine chose); its result is JSON-ready."""
+    p = task.payload
+    if task.stage == "sweep":
+        return fem_adapter.run_sweep(p["design"], p["spacing_m"], p["pressures_pa"])
+    if task.stage == "fit":
+        return fit_design(p["design"], p["sweep_csvs"], p["finger_model"])
+    if task.stage == "evaluate":
+        fit = p["fit"]
+        surrogates = None if fit["surrogates"] is None else StressSurrogates.from_dict(fit["surrogates"])
+        return evaluate_case(
+            p["design"],
+            p["spacing_m"],
+            p["object"],
+            ActuationParams.from_dict(fit["params"]),
+            surrogates,
+            contact_surrogates=bool(fit["contact_surrogates"]),
+            cfg=p["evaluation"],
+        )
+    raise ValueError(f"task.stage={task.stage!r} is invalid: valid values are {STAGES}")
+
+
+def _spacing_label(spacing_m: float | None) -> str:
+    return "free" if spacing_m is None else f"RS {spacing_m / units.MM:g} mm"
+
+
+def sweep_tasks(config: StudyConfig) -> dict[str, list[Task]]:
+    """Per design hash, its sweep tasks: the free sweep first, then one per spacing with ``ball_sweeps``."""
+    out: dict[str, list[Task]] = {}
+    pressures = list(config.fem_pressures_pa)
+    for d in config.designs:
+        cases: list[float | None] = [None, *(d.spacings_m if config.ball_sweeps else ())]
+        out[d.content_hash] = [
+            Task(
+                stage="sweep",
+                key=task_key("sweep", d.content_hash, {"spacing_m": s, "pressures_pa": pressures}),
+                label=f"{d.name} {_spacing_label(s)}",
+                payload={"design": d, "spacing_m": s, "pressures_pa": tuple(pressures)},
+                num_cpus=1.0,
+                memory_bytes=_SWEEP_MEMORY_BYTES[d.mesh],
+            )
+            for s in cases
+        ]
+    return out
+
+
+def run_study(
+    config: StudyConfig,
+    engine: SequentialEngine | RayEngine,
+    cache: DiskCache,
+    *,
+    task_fn: TaskFn = execute_task,
+    on_stage: Callable[[str, dict[str, Any]], None] | None = None,
+) -> StudyResult:
+    """Run every stage of ``config`` on ``engine`` through ``cache`` (module docstring).
+
+    Args:
+        config: the study.
+        engine: where the tasks run.
+        cache: finished tasks; hits are not recomputed.
+        task_fn: the function that runs a task (:func:`execute_task`; tests wrap it).
+        on_stage: called after each stage with its name and statistics.
+    """
+    t_study = time.perf_counter()
+    results: dict[str, dict[str, Any]] = {}
+    stages: dict[str, dict[str, Any]] = {}
+
+    def on_done(task: Task, result: dict[str, Any]) -> None:
+        cache.put(task.stage, task.key, task.label, result)
+        results[task.key] = result
+
+    def run_stage(stage: str, tasks: list[Task]) -> None:
+        todo = []
+        hits = 0
+        for t in tasks:
+            found = cache.get(stage, t.key)
+            if found is None:
+                todo.append(t)
+            else:
+                results[t.key] = found
+                hits += 1
+        wall = timed(engine, todo, task_fn, on_done, f"design study: {stage}")
+        stages[stage] = {"tasks": len(tasks), "cache_hits": hits, "computed": len(todo), "wall_s": wall}
+        if on_stage is not None:
+            on_stage(stage, stages[stage])
+
+    sweeps = sweep_tasks(config)
+    run_stage("sweep", [t for ts in sweeps.values() for t in ts])
+
+    fits: dict[str, Task] = {}
+    for d in config.designs:
+        mine = sweeps[d.content_hash]
+        fits[d.content_hash] = Task(
+            stage="fit",
+            key=task_key("fit", d.content_hash, {"finger_model": config.finger_model, "sweeps": [t.key for t in mine]}),
+            label=d.name,
+            payload={"design": d, "sweep_csvs": [results[t.key]["csv"] for t in mine], "finger_model": config.finger_model},
+            num_cpus=1.0,
+            memory_bytes=_FIT_MEMORY_BYTES,
+        )
+    run_stage("fit", list(fits.values()))
+
+    evals: list[tuple[Design, float, ObjectShape, Task]] = []
+    cfg = config.evaluation
+    for d in config.designs:
+        fit_task = fits[d.content_hash]
+        for s in d.spacings_m:
+            for obj in config.objects:
+                inputs = {
+                    "fit": fit_task.key,
+                    "spacing_m": s,
+                    "object": {"shape": obj.shape, "size_m": list(obj.size_m)},
+                    "evaluation": cfg.to_dict(),
+                }
+                task = Task(
+                    stage="evaluate",
+                    key=task_key("evaluate", d.content_hash, inputs),
+                    label=f"{d.name} {_spacing_label(s)} {obj.label}",
+                    payload={
+                        "design": d,
+                        "spacing_m": s,
+                        "object": obj,
+                        "fit": results[fit_task.key],
+                        "evaluation": cfg,
+                    },
+                    num_cpus=1.0,
+                    memory_bytes=_EVALUATE_MEMORY_BYTES,
+                )
+                evals.append((d, s, obj, task))
+    run_stage("evaluate", [t for *_, t in evals])
+
+    rows = study_rows(
+        [(d, s, obj, results[fits[d.content_hash].key], results[t.key]) for d, s, obj, t in evals],
+        finger_model=config.finger_model,
+    )
+    return StudyResult(rows=rows, stages=stages, engine=engine.describe(), wall_s=time.perf_counter() - t_study)
+
+
+def write_outputs(result: StudyResult, config: StudyConfig, out_dir: Path, *, plots: bool = True) -> list[Path]:
+    """Write ``design_study.csv``, ``manifest.json`` and (with ``plots``) the two plots into ``out_dir``."""
+    from softgrip_env.designs.table import write_manifest, write_table
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = [write_table(out_dir / "design_study.csv", result.rows)]
+    if plots:
+        from softgrip_env.designs.plots import plot_capacity, plot_pareto
+
+        written.append(plot_capacity(result.rows, out_dir / "capacity_vs_pressure.png"))
+        written.append(plot_pareto(result.rows, out_dir / "pareto_capacity_stress.png"))
+    written.append(write_manifest(out_dir / "manifest.json", result, config))
+    return written

@@ -5,7 +5,7 @@
 # (pytest arguments skip the type check).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup_env.sh fem,plot,dev,rl
+bash scripts/setup_env.sh fem,plot,dev,rl,cluster
 export HYPOTHESIS_PROFILE="${HYPOTHESIS_PROFILE:-repeatable}" REQUIRE_RENDERING="${REQUIRE_RENDERING:-1}" MUJOCO_GL="${MUJOCO_GL:-osmesa}" MKL_NUM_THREADS="${MKL_NUM_THREADS:-2}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-2}"
 if [ "$#" -eq 0 ]; then
   .venv/bin/mypy

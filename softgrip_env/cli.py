@@ -62,6 +62,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "softgrip_env.pipeline.command",
         "regenerate the data derived from the FEM (fits, assets, task constants, result pages) where stale",
     ),
+    "design-study": (
+        "softgrip_env.designs.command",
+        "designs through FEM sweeps, fit and grasp evaluation, sequentially or on Ray (table, plots)",
+    ),
     "fem-sweep": (
         "softgrip_env.fem.sweep_command",
         "run an FEM chamber-pressure sweep (needs the fem extra)",

@@ -208,7 +208,9 @@ def _table(data: Mapping[str, Any], key: str, valid: tuple[str, ...], where: str
         raise DesignError(f"{where}: [{key}]={value!r} is invalid: it must be a table of {list(valid)}")
     unknown = [k for k in value if k not in valid]
     if unknown:
-        raise DesignError(f"{where}: [{key}] {unknown[0]}={value[unknown[0]]!r} is unknown: valid keys are {list(valid)}")
+        raise DesignError(
+            f"{where}: [{key}] {unknown[0]}={value[unknown[0]]!r} is unknown: valid keys are {list(valid)}"
+        )
     return dict(value)
 
 
@@ -348,7 +350,11 @@ def design_from_dict(data: Any, *, source: str = "design", default_name: str = "
         if any(b <= a for a, b in zip(spacings, spacings[1:], strict=False)):
             raise DesignError(f"{where}: [gripper] spacings_mm={list(raw_spacings)!r} is invalid: strictly ascending")
         fem = _table(data, "fem", _FEM_KEYS, where)
-        choices = {"mesh": (MESH_LEVELS, "default"), "element": (ELEMENTS, "hex27"), "load_case": (LOAD_CASES, "physical")}
+        choices = {
+            "mesh": (MESH_LEVELS, "default"),
+            "element": (ELEMENTS, "hex27"),
+            "load_case": (LOAD_CASES, "physical"),
+        }
         fem_values = {}
         for key, (valid, default) in choices.items():
             v = fem.get(key, default)
@@ -405,4 +411,3 @@ def load_design(path: str | Path) -> Design:
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
         raise DesignError(f"{path}: not valid {suffix[1:].upper()}: {exc}") from None
     return design_from_dict(data, source=str(path), default_name=path.stem)
-

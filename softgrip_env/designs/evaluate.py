@@ -82,10 +82,11 @@ class ObjectShape:
             raise ValueError(f"shape={self.shape!r} is invalid: valid values are {SHAPES}")
         if isinstance(self.size_m, str) or len(self.size_m) != 3:
             raise ValueError(f"size_m={self.size_m!r} is invalid: three extents (m)")
-        size = tuple(
+        a, b, c = (
             check_real(f"size_m[{k}]", s, *_OBJECT_SIZE_M, unit="m", reason="a graspable object")
             for k, s in enumerate(self.size_m)
         )
+        size = (a, b, c)
         # ObjectSpec checks that the extents fit the shape (a sphere's are equal...)
         ObjectSpec(shape=self.shape, size_m=size, density_kg_m3=1000.0, friction=1.0)
         object.__setattr__(self, "size_m", size)
@@ -177,7 +178,13 @@ class EvaluationConfig:
     def schedule_phases(self) -> dict[str, float]:
         """The pick-up run's phases (s) and lift (m)."""
         c = _COARSE_RUN
-        return {"close_s": c.close_s, "settle_s": c.settle_s, "lift_s": c.lift_s, "hold_s": c.hold_s, "lift_m": c.lift_m}
+        return {
+            "close_s": c.close_s,
+            "settle_s": c.settle_s,
+            "lift_s": c.lift_s,
+            "hold_s": c.hold_s,
+            "lift_m": c.lift_m,
+        }
 
 
 def _scene(
@@ -229,7 +236,12 @@ def _lift_runs(
     c = _COARSE_RUN
     schedules = [
         LiftSchedule(
-            pressure_pa=float(p), close_s=c.close_s, settle_s=c.settle_s, lift_m=c.lift_m, lift_s=c.lift_s, hold_s=c.hold_s
+            pressure_pa=float(p),
+            close_s=c.close_s,
+            settle_s=c.settle_s,
+            lift_m=c.lift_m,
+            lift_s=c.lift_s,
+            hold_s=c.hold_s,
         )
         for p in pressures_pa
     ]

@@ -210,7 +210,11 @@ def run_study(
             stage="fit",
             key=task_key("fit", d.content_hash, {"finger_model": config.finger_model, "sweeps": [t.key for t in mine]}),
             label=d.name,
-            payload={"design": d, "sweep_csvs": [results[t.key]["csv"] for t in mine], "finger_model": config.finger_model},
+            payload={
+                "design": d,
+                "sweep_csvs": [results[t.key]["csv"] for t in mine],
+                "finger_model": config.finger_model,
+            },
             num_cpus=1.0,
             memory_bytes=_FIT_MEMORY_BYTES,
         )

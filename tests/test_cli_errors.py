@@ -86,6 +86,24 @@ CASES = [
     (["calibrate", "--sweep", "x.csv", "--out", "{file}"], ["--out", "exists"], 2),
     (["calibrate", "--sweep", "x.csv", "--out", "{under}/fit.json"], ["{file}", "is a file"], 1),
     (["calibrate", "--sweep", "x.csv", "--finger-model", "tentacle"], ["--finger-model", "tentacle"], 2),
+    # design-study
+    (["design-study", "{tmp}/missing.toml", "--out", "{tmp}/o"], ["missing.toml", "cannot be read"], 2),
+    (["design-study", "{binary}", "--out", "{tmp}/o"], ["binary.json", "UTF-8"], 2),
+    (["design-study", "{file}", "--out", "{tmp}/o"], ["a_file", "'.toml', '.json'"], 2),
+    (
+        ["design-study", "d.toml", "--out", "o", "--fem-pressures-kpa", "20000"],
+        ["--fem-pressures-kpa", "20000", "(0, 100] kPa"],
+        2,
+    ),
+    (["design-study", "d.toml", "--out", "o", "--pressures-kpa", "40,20"], ["--pressures-kpa", "ascending"], 2),
+    (["design-study", "d.toml", "--out", "o", "--object", "sphere:0.05"], ["--object", "sphere:0.05", "mm"], 2),
+    (["design-study", "d.toml", "--out", "o", "--object", "cone:30"], ["--object", "cone:30", "sphere:D"], 2),
+    (
+        ["design-study", "d.toml", "--out", "o", "--engine", "sequential", "--address", "h:1"],
+        ["--address", "--engine ray"],
+        2,
+    ),
+    (["design-study", "d.toml", "--out", "o", "--max-mass-kg", "1e6"], ["--max-mass-kg", "1e6", "(0.001, 100] kg"], 2),
     # fem-sweep
     (["fem-sweep", "--ball-depth-mm", "nan"], ["--ball-depth-mm", "nan", "(25, 165) mm"], 2),
     (["fem-sweep", "--spacing-mm", "30", "--ball-depth-mm", "0.04"], ["--ball-depth-mm", "0.04", "mm"], 2),

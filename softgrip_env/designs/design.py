@@ -246,11 +246,11 @@ def _finger(raw: dict[str, Any], where: str) -> FingerGeometry:
         wall = kwargs.get("wall_thickness_m", default.wall_thickness_m)
         gap = kwargs.get("rib_gap_m", default.rib_gap_m)
         least = (2 * wall + gap) / units.MM
-        pitch = _mm(where, "finger", "rib_pitch_mm", raw["rib_pitch_mm"], ranges.FINGER_LENGTH_M)
+        pitch = _mm(where, "finger", "rib_pitch_mm", raw["rib_pitch_mm"], ranges.FINGER_FEATURE_M)
         if not pitch / units.MM > least:
             raise DesignError(
                 f"{where}: [finger] rib_pitch_mm={raw['rib_pitch_mm']!r} is invalid: valid range is "
-                f"({least:.6g}, {ranges.FINGER_LENGTH_M.hi / units.MM:g}] mm: more than two walls of "
+                f"({least:.6g}, {ranges.FINGER_FEATURE_M.hi / units.MM:g}] mm: more than two walls of "
                 f"{wall / units.MM:g} mm and the gap of {gap / units.MM:g} mm"
             )
         kwargs["rib_chamber_length_m"] = _canon(pitch - gap - 2 * wall)

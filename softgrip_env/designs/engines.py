@@ -73,6 +73,10 @@ def default_engine_name() -> str:
     return "ray" if ray_available() else "sequential"
 
 
+def _invoke(fn: TaskFn, task: Task) -> dict[str, Any]:
+    return fn(task)
+
+
 class SequentialEngine:
     """Every task in this process, one after the other."""
 
@@ -130,17 +134,15 @@ class RayEngine:
             else:
                 ray.init(num_cpus=num_cpus, **kwargs)
             self._owns = True
-        self._remote_fns: dict[int, Any] = {}
-
-    def _remote(self, fn: TaskFn) -> Any:
-        key = id(fn)
-        if key not in self._remote_fns:
-            self._remote_fns[key] = self._ray.remote(fn)
-        return self._remote_fns[key]
+        self._remote: Any = None
 
     def run(self, tasks: list[Task], fn: TaskFn, on_done: OnDone, desc: str) -> None:
         ray = self._ray
-        remote = self._remote(fn)
+        if self._remote is None:
+            # one remote function that calls the task function it is given: any callable (a
+            # functools.partial included) can then be a task function
+            self._remote = ray.remote(_invoke)
+        remote = self._remote
         pending = {
             remote.options(
                 num_cpus=t.num_cpus,
@@ -148,7 +150,7 @@ class RayEngine:
                 max_retries=self.max_retries,
                 retry_exceptions=False,
                 name=f"{t.stage}:{t.label}"[:200],
-            ).remote(t): t
+            ).remote(fn, t): t
             for t in tasks
         }
         with tqdm(total=len(tasks), desc=desc, unit="task", disable=not self.progress, file=sys.stderr) as bar:

@@ -1,0 +1,277 @@
+"""Design studies (softgrip_env.designs): the design file and its hash, and one tiny study run
+sequentially, on a local Ray instance, on a simulated two-node Ray cluster and through a killed
+worker, giving the same table every time, and a rerun that computes nothing.
+
+The tiny study: two designs (wall 1.0 and 1.5 mm) of a short 4-rib finger in a softer silicone
+(C10 = 300 kPa), coarse mesh with trilinear hex8 elements and the paper's load case (hex8 locks in
+the thin walls, so the FEM numbers are not the reference's; the claims here are about the
+engines and the cache, which do not depend on the element, and hex8 makes a free sweep of three
+pressures take about 3 s instead of 30 s), free sweeps only, the chain model, two spacings, the
+50 mm sphere, two evaluation pressures. The sequential run fills the cache once for the module;
+each Ray run starts from a fresh cache holding only what its claim does not check.
+Cost on the 2-core development machine: about 60 s for the whole file.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import shutil
+import signal
+import sys
+from pathlib import Path
+
+import pytest
+import ray
+from ray.cluster_utils import Cluster
+
+from softgrip_env.designs.cache import DiskCache, task_key
+from softgrip_env.designs.design import DesignError, design_from_dict, load_design
+from softgrip_env.designs.engines import RayEngine, SequentialEngine, Task
+from softgrip_env.designs.evaluate import EvaluationConfig
+from softgrip_env.designs.study import StudyConfig, execute_task, run_study
+
+
+def _design_dict(name: str, wall_mm: float) -> dict:
+    return {
+        "name": name,
+        "finger": {"length_mm": 35.0, "n_ribs": 4, "wall_thickness_mm": wall_mm},
+        "material": {"c10_kpa": 300.0},
+        "gripper": {"spacings_mm": [28.0, 32.0], "ball_center_depth_mm": 35.0},
+        "fem": {"mesh": "coarse", "element": "hex8", "load_case": "paper"},
+    }
+
+
+CONFIG = StudyConfig(
+    designs=(design_from_dict(_design_dict("wall-1.0", 1.0)), design_from_dict(_design_dict("wall-1.5", 1.5))),
+    fem_pressures_pa=(10e3, 20e3, 30e3),
+    evaluation=EvaluationConfig(pressures_pa=(20e3, 40e3)),
+)
+N_SWEEPS = 2  # one free sweep per design
+N_EVALS = 4  # 2 designs x 2 spacings x 1 object
+
+
+# ---------------------------------------------------------------------- the design file
+_TOML = """
+name = "explicit"
+[finger]
+width_mm = 20
+height_mm = 25.0
+length_mm = 62
+wall_thickness_mm = 1
+base_thickness_mm = 5
+n_ribs = 8
+rib_pitch_mm = 7
+rib_gap_mm = 2
+[material]
+name = "KE-575-U"
+[gripper]
+n_fingers = 3
+spacings_mm = [30, 35]
+[fem]
+load_case = "physical"
+mesh = "default"
+"""
+
+
+def test_design_hash_ignores_key_order_file_format_omitted_defaults_and_name(tmp_path):
+    """The content hash is of the canonical SI form: a TOML file stating every default with a rib
+    pitch, and a JSON file in another key order that states only the spacings and the rib chamber
+    length the pitch implies (7 - 2 gap - 2 x 1 wall = 3 mm), under another name, are one design;
+    a wall 0.1 mm thicker is another."""
+    toml_path = tmp_path / "a.toml"
+    toml_path.write_text(_TOML)
+    json_path = tmp_path / "b.json"
+    json_path.write_text(json.dumps({"gripper": {"spacings_mm": [30.0, 35.0]}, "finger": {"rib_chamber_length_mm": 3}}))
+    a, b = load_design(toml_path), load_design(json_path)
+    assert (a.name, b.name) == ("explicit", "b")
+    assert a.content_hash == b.content_hash
+    thicker = design_from_dict({**json.loads(json_path.read_text()), "finger": {"wall_thickness_mm": 1.1}})
+    assert thicker.content_hash != a.content_hash
+    # the file form a design writes reads back as the same design
+    assert design_from_dict(thicker.to_file_dict()).content_hash == thicker.content_hash
+
+
+@pytest.mark.parametrize(
+    ("change", "words"),
+    [
+        ({"finger": {"length_mm": 620000}}, ["[finger] length_mm=620000", "[5, 500] mm"]),
+        ({"finger": {"wall_thickness_mm": 0.0}}, ["[finger] wall_thickness_mm=0.0", "(0, 100] mm"]),
+        ({"finger": {"n_ribs": 2.5}}, ["[finger] n_ribs=2.5", "integers 1..100"]),
+        ({"finger": {"n_ribs": 30}}, ["ribs do not fit", "n_ribs integers 1..8"]),
+        ({"finger": {"rib_pitch_mm": 3, "rib_gap_mm": 2}}, ["[finger] rib_pitch_mm=3", "(4, 100] mm"]),
+        ({"material": {"c10_kpa": 1e9}}, ["[material] c10_kpa=1000000000.0", "[0.1, 100000] kPa"]),
+        ({"material": {"name": "rubber"}}, ["[material] name='rubber'", "KE-575-U"]),
+        ({"gripper": {"spacings_mm": [35, 30]}}, ["spacings_mm=[35, 30]", "ascending"]),
+        ({"gripper": {"spacings_mm": [5]}}, ["spacings_mm[0]=5", "overlap", "(0.0057735, 0.5] m"]),
+        ({"gripper": {"spacings_mm": [30], "n_fingers": 12}}, ["[gripper] n_fingers=12", "integers 2..8"]),
+        ({"fem": {"mesh": "huge"}}, ["[fem] mesh='huge'", "'coarse', 'default', 'fine'"]),
+        ({"finger": {"lenght_mm": 60}}, ["[finger] lenght_mm=60 is unknown", "length_mm"]),
+        ({"fingers": {}}, ["fingers={} is unknown", "finger"]),
+    ],
+)
+def test_design_file_refuses_bad_values_naming_parameter_value_and_range(change, words):
+    """A bad value is refused with the file, its [section] parameter, the value as written and the
+    valid range in the file's unit (or the other fields it conflicts with)."""
+    data = {"gripper": {"spacings_mm": [30.0]}}
+    data.update(change)
+    with pytest.raises(DesignError) as info:
+        design_from_dict(data, source="d.toml")
+    message = str(info.value)
+    assert message.startswith("d.toml: ")
+    for word in words:
+        assert word in message, message
+
+
+def test_study_refuses_a_design_the_fem_cannot_sweep():
+    """The physical load case's rib self-contact exists for hex27 elements only: a study with a
+    physical hex8 design is refused before any task runs, naming the design and the element."""
+    d = design_from_dict({**_design_dict("bad", 1.0), "fem": {"mesh": "coarse", "element": "hex8"}})
+    with pytest.raises(ValueError, match="design 'bad'.*hex8"):
+        StudyConfig(designs=(d,))
+
+
+# ---------------------------------------------------------------------- the study
+@pytest.fixture(scope="module")
+def sequential(tmp_path_factory):
+    """The tiny study run once in this process, filling a cache (shared by the tests below)."""
+    cache_dir = tmp_path_factory.mktemp("design_cache_seq")
+    result = run_study(CONFIG, SequentialEngine(progress=False), DiskCache(cache_dir))
+    return result, cache_dir
+
+
+def _seeded_cache(src: Path, dst: Path, stages: tuple[str, ...]) -> DiskCache:
+    for stage in stages:
+        shutil.copytree(src / stage, dst / stage)
+    return DiskCache(dst)
+
+
+def test_sequential_study_has_a_row_per_case_and_no_grip_below_contact_onset(sequential):
+    """Every design x spacing x pressure has its row; the fingers lift something in some cases and
+    nothing in others (so the identity tests below compare real numbers), and no case lifts an
+    object at a pressure below its contact onset: what the fingers do not touch they cannot hold."""
+    result, _ = sequential
+    assert len(result.rows) == 2 * 2 * 2
+    assert {(r["design"], r["spacing_mm"], r["pressure_kpa"]) for r in result.rows} == {
+        (d, s, p) for d in ("wall-1.0", "wall-1.5") for s in (28.0, 32.0) for p in (20.0, 40.0)
+    }
+    capacities = [r["capacity_kg"] for r in result.rows]
+    assert any(c > 0 for c in capacities) and any(c == 0 for c in capacities), capacities
+    for r in result.rows:
+        onset = r["contact_onset_kpa"]
+        if onset is None or r["pressure_kpa"] < onset:
+            assert r["capacity_kg"] == 0.0, r
+    assert result.stages["sweep"] == {**result.stages["sweep"], "tasks": N_SWEEPS, "computed": N_SWEEPS}
+
+
+def test_rerun_recomputes_nothing(sequential):
+    """A second run over the same cache reads every task back (hits = tasks, nothing computed or
+    written) and gives the same table."""
+    result, cache_dir = sequential
+    cache = DiskCache(cache_dir)
+    again = run_study(CONFIG, SequentialEngine(progress=False), cache)
+    for stage, n in (("sweep", N_SWEEPS), ("fit", 2), ("evaluate", N_EVALS)):
+        assert again.stages[stage]["cache_hits"] == n, again.stages
+        assert again.stages[stage]["computed"] == 0, again.stages
+    assert sum(cache.writes.values()) == 0
+    assert again.rows == result.rows
+
+
+def test_a_changed_stage_input_gets_a_new_task_key():
+    """The cache key covers the stage's inputs: other pressures, another spacing or another design
+    is another task; the same inputs are the same task."""
+    d = CONFIG.designs[0]
+    base = task_key("sweep", d.content_hash, {"spacing_m": None, "pressures_pa": [10e3, 20e3]})
+    assert base == task_key("sweep", d.content_hash, {"pressures_pa": [10e3, 20e3], "spacing_m": None})
+    assert base != task_key("sweep", d.content_hash, {"spacing_m": None, "pressures_pa": [10e3, 25e3]})
+    assert base != task_key("sweep", d.content_hash, {"spacing_m": 0.03, "pressures_pa": [10e3, 20e3]})
+    assert base != task_key("sweep", CONFIG.designs[1].content_hash, {"spacing_m": None, "pressures_pa": [10e3, 20e3]})
+
+
+KILLED_LABEL = "wall-1.0 free"
+
+
+def _kill_worker_on_first_try(marker_dir: str, task: Task) -> dict:
+    """The study's task function, except that the first try of one FEM sweep kills its own worker
+    process (SIGKILL, as the OOM killer or a lost node would); each try is logged in a marker file."""
+    if task.stage == "sweep" and task.label == KILLED_LABEL:
+        log = Path(marker_dir) / "tries"
+        with log.open("a") as fh:
+            fh.write(f"{os.getpid()}\n")
+        if len(log.read_text().split()) == 1:
+            os.kill(os.getpid(), signal.SIGKILL)
+    return execute_task(task)
+
+
+def _log_node(marker_dir: str, task: Task) -> dict:
+    """The study's task function, recording which Ray node ran each task."""
+    node = ray.get_runtime_context().get_node_id()
+    (Path(marker_dir) / f"{task.key}.node").write_text(node)
+    return execute_task(task)
+
+
+@pytest.fixture(scope="class")
+def local_ray():
+    """A local Ray instance on two cores for the tests of the class."""
+    # the wrapped task functions above live in this test module, which Ray's workers cannot import
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+@pytest.mark.usefixtures("local_ray")
+class TestLocalRay:
+    def test_local_ray_gives_the_sequential_table(self, sequential, tmp_path):
+        """On a local Ray instance, fits and evaluations (a fresh cache; the FEM sweeps read back)
+        give the sequential table bit for bit."""
+        seq, seq_cache = sequential
+        cache = _seeded_cache(seq_cache, tmp_path / "cache", ("sweep",))
+        engine = RayEngine(progress=False)
+        result = run_study(CONFIG, engine, cache)
+        assert result.engine["engine"] == "ray"
+        assert result.stages["sweep"]["cache_hits"] == N_SWEEPS
+        assert result.stages["fit"]["computed"] == 2 and result.stages["evaluate"]["computed"] == N_EVALS
+        assert result.rows == seq.rows
+
+    def test_killed_worker_task_is_retried_and_the_study_completes(self, sequential, tmp_path):
+        """From an empty cache on Ray, the first try of one FEM sweep kills its worker; Ray runs the
+        task again (max_retries), the study completes with every stage computed, and the table is
+        the sequential one (the FEM sweeps now solved in the Ray workers too)."""
+        seq, _ = sequential
+        markers = tmp_path / "markers"
+        markers.mkdir()
+        engine = RayEngine(progress=False)
+        task_fn = functools.partial(_kill_worker_on_first_try, str(markers))
+        result = run_study(CONFIG, engine, DiskCache(tmp_path / "cache"), task_fn=task_fn)
+        tries = (markers / "tries").read_text().split()
+        assert len(tries) == 2 and tries[0] != tries[1], tries  # killed once, then run by a new worker
+        assert result.stages["sweep"]["computed"] == N_SWEEPS
+        assert result.rows == seq.rows
+
+
+def test_two_node_cluster_gives_the_sequential_table(sequential, tmp_path):
+    """On a simulated two-node cluster (ray.cluster_utils.Cluster, one core per node), joined by
+    address, the fits and evaluations run on both nodes and give the sequential table bit for bit."""
+    seq, seq_cache = sequential
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    try:
+        cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        engine = RayEngine(address=cluster.address, progress=False)
+        try:
+            markers = tmp_path / "nodes"
+            markers.mkdir()
+            cache = _seeded_cache(seq_cache, tmp_path / "cache", ("sweep",))
+            result = run_study(CONFIG, engine, cache, task_fn=functools.partial(_log_node, str(markers)))
+            assert result.engine["nodes"] == 2
+            nodes = {p.read_text() for p in markers.glob("*.node")}
+            assert len(nodes) == 2, nodes
+            assert result.rows == seq.rows
+        finally:
+            engine.close()
+            ray.shutdown()
+    finally:
+        cluster.shutdown()

@@ -45,8 +45,9 @@ DEFAULT_FEM_PRESSURES_PA = (20e3, 40e3, 60e3)
 """FEM sweep pressures of a study (Pa): three points over the paper's range, enough for the fit's gains."""
 
 _SWEEP_MEMORY_BYTES = {"coarse": 1 * 2**30, "default": 3 * 2**30, "fine": 8 * 2**30}
-"""Memory a Ray sweep task reserves per mesh level (bytes): the factorised tangent of the hex27 half
-model is about 0.3, 1.5 and 5 GiB (PARDISO's reported peak), plus the Python process."""
+"""Memory a Ray sweep task reserves per mesh level (bytes). A scheduling reservation, so that a node
+does not take more sweeps than its memory holds; these are generous round numbers for the hex27 half
+model (about 30k, 55k and 150k dofs), not measured peaks."""
 _FIT_MEMORY_BYTES = 1 * 2**30
 _EVALUATE_MEMORY_BYTES = 512 * 2**20
 
@@ -95,6 +96,37 @@ class StudyConfig:
                 fem_adapter.check_sweepable(d, p)
             except ValueError as exc:
                 raise ValueError(f"design {d.name!r}: the FEM refuses its sweeps: {exc}") from exc
+
+
+def coarse_designs() -> tuple[Design, ...]:
+    """Two small designs whose whole study takes seconds: a 35 mm, 4-rib finger of a soft silicone
+    (C10 = 300 kPa) with 1.0 and 1.5 mm walls, coarse trilinear mesh, the paper's load case, spacings
+    28 and 32 mm. hex8 elements lock in thin walls (:data:`softgrip_env.fem.mesh.ELEMENTS`): these
+    designs measure the machinery (engines, cache, benchmarks), not a finger."""
+    from softgrip_env.designs.design import design_from_dict
+
+    return tuple(
+        design_from_dict(
+            {
+                "name": f"coarse wall {wall:g} mm",
+                "finger": {"length_mm": 35.0, "n_ribs": 4, "wall_thickness_mm": wall},
+                "material": {"c10_kpa": 300.0},
+                "gripper": {"spacings_mm": [28.0, 32.0], "ball_center_depth_mm": 35.0},
+                "fem": {"mesh": "coarse", "element": "hex8", "load_case": "paper"},
+            }
+        )
+        for wall in (1.0, 1.5)
+    )
+
+
+def coarse_study() -> StudyConfig:
+    """The small study of :func:`coarse_designs`: free sweeps at 10, 20, 30 kPa, the 50 mm sphere,
+    capacity at 20 and 40 kPa (2 sweeps, 2 fits, 4 evaluations)."""
+    return StudyConfig(
+        designs=coarse_designs(),
+        fem_pressures_pa=(10e3, 20e3, 30e3),
+        evaluation=EvaluationConfig(pressures_pa=(20e3, 40e3)),
+    )
 
 
 @dataclass

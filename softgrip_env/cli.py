@@ -66,6 +66,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "softgrip_env.designs.command",
         "designs through FEM sweeps, fit and grasp evaluation, sequentially or on Ray (table, plots)",
     ),
+    "design-optimize": (
+        "softgrip_env.designs.optimize_command",
+        "search finger designs with Optuna for grip capacity under a stress limit, confirmed on the default mesh",
+    ),
     "fem-sweep": (
         "softgrip_env.fem.sweep_command",
         "run an FEM chamber-pressure sweep (needs the fem extra)",

@@ -104,6 +104,48 @@ CASES = [
         2,
     ),
     (["design-study", "d.toml", "--out", "o", "--max-mass-kg", "1e6"], ["--max-mass-kg", "1e6", "(0.001, 100] kg"], 2),
+    # design-optimize
+    (["design-optimize", "b.toml", "--out", "o", "--max-stress-kpa", "1500"], ["--param"], 2),
+    (
+        ["design-optimize", "b.toml", "--param", "wall=1:2", "--max-stress-kpa", "1", "--out", "o"],
+        ["--param", "'wall'"],
+        2,
+    ),
+    (
+        ["design-optimize", "b.toml", "--param", "wall_thickness_mm=2:1", "--max-stress-kpa", "1", "--out", "o"],
+        ["--param", "wall_thickness_mm", "lower bound"],
+        2,
+    ),
+    (
+        [
+            "design-optimize",
+            "b.toml",
+            "--param",
+            "n_ribs=6:9",
+            "--max-stress-kpa",
+            "1",
+            "--pressure-kpa",
+            "1000",
+            "--out",
+            "o",
+        ],
+        ["--pressure-kpa", "1000", "(0, 100] kPa"],
+        2,
+    ),
+    (
+        [
+            "design-optimize",
+            "{tmp}/missing.toml",
+            "--param",
+            "n_ribs=6:9",
+            "--max-stress-kpa",
+            "1500",
+            "--out",
+            "{tmp}/o",
+        ],
+        ["missing.toml", "cannot be read"],
+        2,
+    ),
     # fem-sweep
     (["fem-sweep", "--ball-depth-mm", "nan"], ["--ball-depth-mm", "nan", "(25, 165) mm"], 2),
     (["fem-sweep", "--spacing-mm", "30", "--ball-depth-mm", "0.04"], ["--ball-depth-mm", "0.04", "mm"], 2),

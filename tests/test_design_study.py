@@ -275,3 +275,49 @@ def test_two_node_cluster_gives_the_sequential_table(sequential, tmp_path):
             ray.shutdown()
     finally:
         cluster.shutdown()
+
+
+# ---------------------------------------------------------------------- the optimiser
+def test_optimizer_reports_the_feasible_trial_with_most_capacity_confirmed_on_the_default_mesh(sequential, tmp_path):
+    """Optuna's search (2 trials: the base design, then one sampled wall thickness) reports as best
+    the feasible trial with the largest capacity; the confirmation evaluates that design and the
+    base on the search mesh (the trial's numbers, read back from the cache) and on the default mesh
+    (the same fingers, new designs: new FEM sweeps). A stress limit below every trial's stress
+    leaves no feasible trial and nothing to confirm, and that second search, over the same cache,
+    solves no FEM sweep. The base's free sweep comes from the sequential study's cache: it differs
+    from that study's design only in its spacings, which a free sweep does not depend on."""
+    from softgrip_env.designs.optimize import OptimizeConfig, SearchParam, optimize
+
+    _, seq_cache = sequential
+    cache = _seeded_cache(seq_cache, tmp_path / "cache", ("sweep",))
+    cfg = OptimizeConfig(
+        base=CONFIG.designs[0],
+        params=(SearchParam("wall_thickness_mm", 0.8, 1.6),),
+        spacing_m=0.028,
+        pressure_pa=40e3,
+        max_stress_pa=1e9,  # every trial feasible
+        n_trials=2,
+        batch=2,
+        ball_sweeps=False,
+        fem_pressures_pa=CONFIG.fem_pressures_pa,
+    )
+    engine = SequentialEngine(progress=False)
+    result = optimize(cfg, engine, cache)
+    done = [t for t in result.trials if t["state"] == "complete"]
+    assert done[0]["values"] == {"wall_thickness_mm": 1.0}  # the base design is trial 0
+    assert cache.hits["sweep"] >= 1  # ... whose free sweep was read back
+    assert result.best == max(done, key=lambda t: t["capacity_kg"])
+    search, confirm = result.confirmation["coarse"], result.confirmation["default"]
+    for key in ("capacity_kg", "finger_vm_max_pa"):
+        assert search["best"][key] == result.best[key]
+    assert search["best"]["design_hash"] == result.best["design_hash"]
+    assert confirm["best"]["design_hash"] not in (search["best"]["design_hash"], search["base"]["design_hash"])
+    assert confirm["best"]["finger_vm_max_pa"] != search["best"]["finger_vm_max_pa"]  # a new FEM solve
+
+    writes_before = cache.writes["sweep"]
+    lowest = min(t["finger_vm_max_pa"] for t in done)
+    strict = OptimizeConfig(**{**cfg.__dict__, "max_stress_pa": 0.5 * lowest})
+    none = optimize(strict, engine, cache)
+    assert none.best is None and none.confirmation == {}
+    assert not any(t["feasible"] for t in none.trials if t["state"] == "complete")
+    assert cache.writes["sweep"] == writes_before

@@ -1,6 +1,7 @@
 """The study's disk cache: one JSON file per finished task, named by the content hash of its inputs.
 
-A task's key (:func:`task_key`) is the SHA-256 of its stage, the design's content hash, the stage's
+A task's key (:func:`task_key`) is the SHA-256 of its stage, the design's content hash (for the
+FEM sweeps the hash of the part of the design they depend on, :attr:`Design.fem_hash`), the stage's
 other inputs (pressures, spacing, object, the keys of the tasks it reads, settings) and the
 package version, so a changed input or a new release computes again and anything else is read
 back. Files are written atomically (:func:`softgrip_env.io_utils.atomic_write_json`) by the

@@ -14,11 +14,11 @@ import argparse
 import json
 from pathlib import Path
 
-from softgrip_env import units
 from softgrip_env.designs.cache import DiskCache
+from softgrip_env.designs.cli_types import kpa_list, mass_kg, object_arg, positive_int
 from softgrip_env.designs.design import load_design
 from softgrip_env.designs.engines import ENGINES, default_engine_name, make_engine
-from softgrip_env.designs.evaluate import EvaluationConfig, ObjectShape
+from softgrip_env.designs.evaluate import EvaluationConfig
 from softgrip_env.designs.study import (
     DEFAULT_FEM_PRESSURES_PA,
     StudyConfig,
@@ -33,53 +33,6 @@ DESIGN_STUDY_FILES = ("design_study.csv", "capacity_vs_pressure.png", "pareto_ca
 CACHE_DIR = "cache"
 """The task cache's folder inside ``--out`` (kept across runs)."""
 
-_PRESSURE_RANGE_KPA = (0.0, 100.0)
-"""Pressures a study takes (kPa): above 0 and up to the actuation's largest configurable bound."""
-
-
-def _kpa_list(text: str) -> tuple[float, ...]:
-    """A ``type=`` for comma-separated pressures in kPa, each in (0, 100], strictly ascending; returns Pa."""
-    lo, hi = _PRESSURE_RANGE_KPA
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of pressures in kPa") from None
-    if not values:
-        raise argparse.ArgumentTypeError(f"{text!r} holds no pressure: give e.g. 20,40,60 (kPa)")
-    for v in values:
-        if not lo < v <= hi:
-            raise argparse.ArgumentTypeError(f"{v:g} is outside the valid range ({lo:g}, {hi:g}] kPa")
-    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: the pressures must be strictly ascending")
-    return tuple(v * units.KPA for v in values)
-
-
-def _object(text: str) -> ObjectShape:
-    try:
-        return ObjectShape.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text} is not a whole number in 1..1024") from None
-    if not 1 <= v <= 1024:
-        raise argparse.ArgumentTypeError(f"{text} is outside the valid range 1..1024")
-    return v
-
-
-def _mass_kg(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not 0.001 < v <= 100.0:
-        raise argparse.ArgumentTypeError(f"{text} is outside the valid range (0.001, 100] kg")
-    return v
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("designs", type=Path, nargs="+", metavar="DESIGN", help="design files (.toml or .json)")
@@ -92,25 +45,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--address", default=None, help="Ray cluster to join (default: start a local instance)")
     parser.add_argument(
-        "--num-cpus", type=_positive_int, default=None, help="cores of the local Ray instance (default: all)"
+        "--num-cpus", type=positive_int, default=None, help="cores of the local Ray instance (default: all)"
     )
     parser.add_argument("--cache", type=Path, default=None, help=f"task cache folder (default: OUT/{CACHE_DIR})")
     parser.add_argument("--finger-model", choices=registry.names(), default=registry.DEFAULT_FINGER_MODEL)
     parser.add_argument(
         "--fem-pressures-kpa",
-        type=_kpa_list,
+        type=kpa_list,
         default=DEFAULT_FEM_PRESSURES_PA,
         help="pressures of every FEM sweep, kPa (default: 20,40,60)",
     )
     parser.add_argument(
         "--pressures-kpa",
-        type=_kpa_list,
+        type=kpa_list,
         default=EvaluationConfig().pressures_pa,
         help="pressures at which capacity and stresses are evaluated, kPa (default: 20,40,60)",
     )
     parser.add_argument(
         "--object",
-        type=_object,
+        type=object_arg,
         action="append",
         default=None,
         help="object to grip, in mm: sphere:D, cylinder:DxH, box:AxBxC (repeatable; default: sphere:50)",
@@ -122,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--max-mass-kg",
-        type=_mass_kg,
+        type=mass_kg,
         default=EvaluationConfig().max_mass_kg,
         help="upper end of the capacity bisection, kg (default: 2)",
     )

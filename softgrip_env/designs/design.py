@@ -88,6 +88,8 @@ _FINGER_LENGTHS = {
     "tunnel_width_mm": ("tunnel_width_m", ranges.FINGER_FEATURE_M),
     "tunnel_height_mm": ("tunnel_height_m", ranges.FINGER_FEATURE_M),
 }
+FINGER_LENGTH_KEYS = tuple(_FINGER_LENGTHS)
+"""The finger's length fields in a design file (mm)."""
 _FINGER_KEYS = (*_FINGER_LENGTHS, "n_ribs", "rib_pitch_mm")
 _MATERIAL_KEYS = ("name", "c10_kpa", "c20_kpa", "c30_kpa", "poisson_ratio", "density_kg_m3")
 _GRIPPER_KEYS = ("n_fingers", "spacings_mm", "ball_center_depth_mm")
@@ -161,6 +163,22 @@ class Design:
     def content_hash(self) -> str:
         """First 16 hex digits of the SHA-256 of :meth:`canonical` as sorted, compact JSON."""
         text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def fem_hash(self) -> str:
+        """Hash of the part of the design an FEM sweep depends on: finger, material, ball depth, mesh
+        and load case (not the finger count or the spacings), so designs that differ only in layout
+        share their sweeps (a ball sweep's spacing is a key input of its own)."""
+        c = self.canonical()
+        fem = {
+            "format": FORMAT,
+            "finger": c["finger"],
+            "material": c["material"],
+            "ball_center_depth_m": c["gripper"]["ball_center_depth_m"],
+            "fem": c["fem"],
+        }
+        text = json.dumps(fem, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def gripper(self, spacing_m: float) -> GripperGeometry:

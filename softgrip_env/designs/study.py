@@ -7,8 +7,10 @@ finishes, then assembles the table (:mod:`softgrip_env.designs.table`). The task
 =========  =========================================  ==========================================
 stage      one task per                               key inputs (with the design's hash)
 =========  =========================================  ==========================================
-sweep      design x (free, and each spacing with      spacing (None: free), FEM pressures
-           ``ball_sweeps``)
+sweep      design x (free, and each spacing with      spacing (None: free), FEM pressures; the
+           ``ball_sweeps``)                           design's ``fem_hash`` (finger, material,
+                                                      mesh: designs that differ in layout only
+                                                      share their sweeps)
 fit        design                                     finger model, the keys of its sweeps
 evaluate   design x spacing x object                  the fit's key, spacing, object, settings
 =========  =========================================  ==========================================
@@ -181,7 +183,7 @@ def sweep_tasks(config: StudyConfig) -> dict[str, list[Task]]:
         out[d.content_hash] = [
             Task(
                 stage="sweep",
-                key=task_key("sweep", d.content_hash, {"spacing_m": s, "pressures_pa": pressures}),
+                key=task_key("sweep", d.fem_hash, {"spacing_m": s, "pressures_pa": pressures}),
                 label=f"{d.name} {_spacing_label(s)}",
                 payload={"design": d, "spacing_m": s, "pressures_pa": tuple(pressures)},
                 num_cpus=1.0,

@@ -9,7 +9,9 @@ engines and the cache, which do not depend on the element, and hex8 makes a free
 pressures take about 3 s instead of 30 s), free sweeps only, the chain model, two spacings, the
 50 mm sphere, two evaluation pressures. The sequential run fills the cache once for the module;
 each Ray run starts from a fresh cache holding only what its claim does not check.
-Cost on the 2-core development machine: about 60 s for the whole file.
+Cost on the 2-core development machine: 58 s for the file without the optimiser test with the
+machine to itself; the optimiser test (three coarse and two default-mesh hex8 sweeps) adds about
+a third of that. With other work loading the two cores 4x over, the whole file took 260 s.
 """
 
 from __future__ import annotations
@@ -162,7 +164,7 @@ def test_sequential_study_has_a_row_per_case_and_no_grip_below_contact_onset(seq
         onset = r["contact_onset_kpa"]
         if onset is None or r["pressure_kpa"] < onset:
             assert r["capacity_kg"] == 0.0, r
-    assert result.stages["sweep"] == {**result.stages["sweep"], "tasks": N_SWEEPS, "computed": N_SWEEPS}
+    assert result.stages["sweep"]["tasks"] == result.stages["sweep"]["computed"] == N_SWEEPS
 
 
 def test_rerun_recomputes_nothing(sequential):

@@ -146,6 +146,7 @@ def write_manifest(path: Path, result: StudyResult, config: StudyConfig) -> Path
         "fem_pressures_kpa": [p / units.KPA for p in config.fem_pressures_pa],
         "ball_sweeps": config.ball_sweeps,
         "evaluation": config.evaluation.to_dict(),
+        "pickup_run": config.evaluation.schedule_phases,
         "engine": result.engine,
         "stages": result.stages,
         "wall_s": result.wall_s,

@@ -180,6 +180,45 @@ def test_rerun_recomputes_nothing(sequential):
     assert again.rows == result.rows
 
 
+def test_written_table_reads_back_as_the_rows_and_the_plots_are_written(sequential, tmp_path):
+    """design_study.csv holds every row with its numbers exactly (shortest round-trip reals: the
+    CSV read back is the table), beside the two plots and the manifest with the stage costs."""
+    import csv
+
+    from softgrip_env.designs.study import write_outputs
+    from softgrip_env.designs.table import COLUMNS
+
+    result, _ = sequential
+    paths = write_outputs(result, CONFIG, tmp_path)
+    assert sorted(p.name for p in paths) == sorted(
+        ["design_study.csv", "capacity_vs_pressure.png", "pareto_capacity_stress.png", "manifest.json"]
+    )
+    with (tmp_path / "design_study.csv").open() as fh:
+        back = list(csv.DictReader(fh))
+    assert len(back) == len(result.rows)
+    for row, read in zip(result.rows, back, strict=True):
+        for c in COLUMNS:
+            v = row[c]
+            if v is None:
+                assert read[c] == "", (c, read[c])
+            elif isinstance(v, float):
+                assert float(read[c]) == v, c
+            else:
+                assert read[c] == str(v), c
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["stages"] == result.stages
+
+
+def test_pareto_front_keeps_exactly_the_points_no_other_beats():
+    """A point is on the front when no other has at least its capacity at no more stress and is
+    better in one; ties stay (neither beats the other)."""
+    from softgrip_env.designs.table import pareto_front
+
+    points = [(1.0, 100.0), (2.0, 200.0), (1.5, 250.0), (0.5, 50.0), (2.0, 200.0), (0.4, 60.0)]
+    # (1.5, 250) is beaten by (2, 200); (0.4, 60) by (0.5, 50); the two (2, 200) tie
+    assert pareto_front(points) == [3, 0, 1, 4]
+
+
 def test_a_changed_stage_input_gets_a_new_task_key():
     """The cache key covers the stage's inputs: other pressures, another spacing or another design
     is another task; the same inputs are the same task."""

@@ -51,29 +51,31 @@ def plot_capacity(rows: list[dict[str, Any]], path: Path) -> Path:
 
 
 def plot_pareto(rows: list[dict[str, Any]], path: Path) -> Path:
-    """Every (design, spacing, object, pressure) with a finger stress: capacity against peak finger
-    stress, the Pareto front (most capacity for the least stress) joined by a line."""
+    """One panel per object: every (design, spacing, pressure) with a finger stress, capacity against
+    peak finger stress, and the Pareto front (most capacity for the least stress) joined by a line."""
     plt = _pyplot()
-    pts = [r for r in rows if r["applicable"] and r["finger_vm_max_kpa"] is not None]
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    designs = sorted({r["design"] for r in pts})
-    for d in designs:
-        mine = [r for r in pts if r["design"] == d]
-        ax.plot([r["finger_vm_max_kpa"] for r in mine], [r["capacity_kg"] for r in mine], "o", alpha=0.7, label=d)
-    front = pareto_front([(r["capacity_kg"], r["finger_vm_max_kpa"]) for r in pts])
-    if front:
-        ax.plot(
-            [pts[i]["finger_vm_max_kpa"] for i in front],
-            [pts[i]["capacity_kg"] for i in front],
-            "k--",
-            lw=1,
-            label="Pareto front",
-        )
-    ax.set_xlabel("peak finger von Mises stress (kPa)")
-    ax.set_ylabel("largest liftable mass (kg)")
-    ax.set_title("capacity against peak finger stress")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    pts_all = [r for r in rows if r["applicable"] and r["finger_vm_max_kpa"] is not None]
+    objects = sorted({r["object"] for r in pts_all}) or ["no stresses"]
+    fig, axes = plt.subplots(1, len(objects), figsize=(5.5 * len(objects), 4.2), squeeze=False)
+    for ax, obj in zip(axes[0], objects, strict=True):
+        pts = [r for r in pts_all if r["object"] == obj]
+        for d in sorted({r["design"] for r in pts}):
+            mine = [r for r in pts if r["design"] == d]
+            ax.plot([r["finger_vm_max_kpa"] for r in mine], [r["capacity_kg"] for r in mine], "o", alpha=0.7, label=d)
+        front = pareto_front([(r["capacity_kg"], r["finger_vm_max_kpa"]) for r in pts])
+        if front:
+            ax.plot(
+                [pts[i]["finger_vm_max_kpa"] for i in front],
+                [pts[i]["capacity_kg"] for i in front],
+                "k--",
+                lw=1,
+                label="Pareto front",
+            )
+        ax.set_xlabel("peak finger von Mises stress (kPa)")
+        ax.set_ylabel("largest liftable mass (kg)")
+        ax.set_title(f"capacity against peak finger stress: {obj}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     atomic_save_png(fig, path)
     plt.close(fig)

@@ -14,7 +14,10 @@ canonical form. A study (:mod:`~softgrip_env.designs.study`) runs, for every des
 each stage a set of tasks run by an engine (:mod:`~softgrip_env.designs.engines`: sequential in
 process, or Ray) and cached on disk by content hash (:mod:`~softgrip_env.designs.cache`), so a
 rerun skips finished work. The results are one table (:mod:`~softgrip_env.designs.table`) and two
-plots (:mod:`~softgrip_env.designs.plots`).
+plots (:mod:`~softgrip_env.designs.plots`). The optimiser (:mod:`~softgrip_env.designs.optimize`)
+searches finger fields with Optuna, each trial a design through the same stages. Commands:
+``softgrip design-study`` (:mod:`~softgrip_env.designs.command`) and ``softgrip design-optimize``
+(:mod:`~softgrip_env.designs.optimize_command`).
 
 This package sits at the top of the layers beside :mod:`softgrip_env.pipeline`: it drives the
 FEM, the calibration and the MuJoCo scenes of the experiments.

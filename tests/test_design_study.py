@@ -9,9 +9,10 @@ engines and the cache, which do not depend on the element, and hex8 makes a free
 pressures take about 3 s instead of 30 s), free sweeps only, the chain model, two spacings, the
 50 mm sphere, two evaluation pressures. The sequential run fills the cache once for the module;
 each Ray run starts from a fresh cache holding only what its claim does not check.
-Cost on the 2-core development machine: 58 s for the file without the optimiser test, with the
-machine nearly to itself; with other work loading the two cores 4x over, the whole file took 260 s,
-of which the optimiser test (two coarse and two default-mesh hex8 sweeps) 64 s.
+Cost on the 2-core development machine: the whole file (24 tests) 63 s with other work keeping the
+load average near 3.4, of which the optimiser test (two coarse and two default-mesh hex8 sweeps)
+15 s, the killed-worker study 9 s, the two-node cluster 10 s; with the two cores loaded 4x over it
+took 260 s.
 """
 
 from __future__ import annotations

@@ -10,9 +10,9 @@ pressures take about 3 s instead of 30 s), free sweeps only, the chain model, tw
 50 mm sphere, two evaluation pressures. The sequential run fills the cache once for the module;
 each Ray run starts from a fresh cache holding only what its claim does not check.
 Cost on the 2-core development machine: the whole file (24 tests) 63 s with other work keeping the
-load average near 3.4, of which the optimiser test (two coarse and two default-mesh hex8 sweeps)
-15 s, the killed-worker study 9 s, the two-node cluster 10 s; with the two cores loaded 4x over it
-took 260 s.
+load average near 3.4 (in another run at that load: the optimiser test, two coarse and two
+default-mesh hex8 sweeps, 15 s; the killed-worker study 9 s; the two-node cluster 10 s; the
+sequential study 8 s); with the two cores loaded 4x over it took 260 s.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ def sweep_config(design: Design, spacing_m: float | None, pressures_pa: tuple[fl
     The design's mesh level, element and load case; pressures in Pa. Raises ``ValueError`` for a
     configuration the FEM refuses (e.g. the physical load case's self-contact needs ``hex27``).
     """
-    from softgrip_env.fem.sweep import SweepConfig
+    from softgrip_env.fem import SweepConfig
 
     return SweepConfig.for_load_case(
         design.load_case,
@@ -46,7 +46,7 @@ def run_sweep(design: Design, spacing_m: float | None, pressures_pa: tuple[float
     Raises:
         NonConvergenceError: Newton failed (the message names the pressure reached).
     """
-    from softgrip_env.fem.sweep import run_pressure_sweep
+    from softgrip_env.fem import run_pressure_sweep
 
     t0 = time.perf_counter()
     config = sweep_config(design, spacing_m, pressures_pa)

@@ -15,16 +15,10 @@ import pytest
 
 from softgrip_env.pipeline.command import all_stages, source_root
 from softgrip_env.pipeline.fits import FitsStage, compare_fitted, fit_targets, next_version_name, refit
-from softgrip_env.pipeline.runner import BLOCKED, MISSING, NEEDS_CHANGE, STALE, Tree, run
+from softgrip_env.pipeline.runner import BLOCKED, CURRENT, MISSING, NEEDS_CHANGE, STALE, Tree, run
 from softgrip_env.pipeline.task_constants import TaskConstantsStage, one_significant_figure
 
 ROOT = source_root()
-
-# Sweeps that are not shipped yet (they are reported as missing, and nothing downstream uses them).
-NOT_SHIPPED = {
-    "calibration/fem_sweeps/physical/ball_rs40.csv",
-    "calibration/fem_sweeps/physical/free_ball_rs40.csv",
-}
 
 
 @pytest.fixture(scope="module")
@@ -35,20 +29,28 @@ def shipped_report():
 def test_every_shipped_derived_file_is_current(shipped_report):
     """Fits, assets, task constants and result pages are what the code makes from the shipped sweeps
     now (regenerate with `softgrip rebuild`)."""
-    bad = [(i.name, i.status, i.reason) for i in shipped_report if not i.ok and i.name not in NOT_SHIPPED]
+    bad = [(i.name, i.status, i.reason) for i in shipped_report if not i.ok]
     assert not bad
-
-
-def test_not_shipped_sweeps_are_reported_missing_not_current(shipped_report):
-    status = {i.name: i.status for i in shipped_report}
-    for name in NOT_SHIPPED:
-        assert status[name] == MISSING, (name, status.get(name))
 
 
 def _copy_tree(tmp_path: Path) -> Tree:
     """A tree with the shipped calibration data (the stages that read sweeps and fits need no more)."""
     shutil.copytree(ROOT / "calibration", tmp_path / "calibration")
     return Tree(tmp_path, progress=False, log=lambda _msg: None)
+
+
+def test_a_sweep_that_is_not_there_is_reported_missing_not_current(tmp_path):
+    """A shipped sweep's files removed (as on a checkout where a sweep has not been solved yet):
+    the sweeps stage reports it missing, and nothing else."""
+    tree = _copy_tree(tmp_path)
+    for suffix in (".csv", ".json"):
+        (tree.sweeps / "physical" / f"free_ball_rs40{suffix}").unlink()
+    report = run(tree, all_stages()[:1], make=False)
+    status = {i.name: i.status for i in report}
+    assert status["calibration/fem_sweeps/physical/free_ball_rs40.csv"] == MISSING
+    assert [name for name, st in status.items() if st != CURRENT] == [
+        "calibration/fem_sweeps/physical/free_ball_rs40.csv"
+    ]
 
 
 def test_a_changed_sweep_makes_the_fits_that_use_it_stale(tmp_path):

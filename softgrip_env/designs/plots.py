@@ -39,15 +39,8 @@ def plot_capacity(rows: list[dict[str, Any]], path: Path) -> Path:
             cens = [(x, y) for x, y, r in zip(p, c, pts, strict=True) if r["capacity_censored"]]
             if cens:
                 ax.plot(*zip(*cens, strict=True), "o", mfc="white", color=line.get_color())
-        ax.set_title(f"grip capacity: {obj}")
-        ax.set_xlabel("chamber pressure (kPa)")
-        ax.set_ylabel("largest liftable mass (kg)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    atomic_save_png(fig, path)
-    plt.close(fig)
-    return path
+        _label(ax, f"grip capacity: {obj}", "chamber pressure (kPa)")
+    return _save(plt, fig, path)
 
 
 def plot_pareto(rows: list[dict[str, Any]], path: Path) -> Path:
@@ -71,11 +64,20 @@ def plot_pareto(rows: list[dict[str, Any]], path: Path) -> Path:
                 lw=1,
                 label="Pareto front",
             )
-        ax.set_xlabel("peak finger von Mises stress (kPa)")
-        ax.set_ylabel("largest liftable mass (kg)")
-        ax.set_title(f"capacity against peak finger stress: {obj}")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        _label(ax, f"capacity against peak finger stress: {obj}", "peak finger von Mises stress (kPa)")
+    return _save(plt, fig, path)
+
+
+def _label(ax, title: str, xlabel: str) -> None:
+    """Title, axes (the mass is always on y), grid and legend of one panel."""
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("largest liftable mass (kg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+
+
+def _save(plt, fig, path: Path) -> Path:
     fig.tight_layout()
     atomic_save_png(fig, path)
     plt.close(fig)

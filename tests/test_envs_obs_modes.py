@@ -109,3 +109,17 @@ def test_the_batched_vector_env_refuses_other_modes_by_name():
     for kwargs in ({"obs_mode": "dict"}, {"reward_mode": "sparse"}):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             gym.make_vec("SoftGrip/LiftingBall-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+
+
+def test_the_human_viewer_without_a_display_is_refused_when_the_env_is_made(monkeypatch):
+    """``render_mode="human"`` opens MuJoCo's viewer, which needs a display: without DISPLAY or
+    WAYLAND_DISPLAY the env is refused at construction with the reason and the offscreen modes,
+    instead of failing at the first render. (Through ``gym.make`` Gymnasium itself turns a
+    "human" request that the metadata does not list into its own HumanRendering wrapper over
+    "rgb_array", so the class is made directly here.)"""
+    from softgrip_env.envs.static_ball import StaticBallEnv
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ValueError, match="render_mode='human'.*display"):
+        StaticBallEnv(render_mode="human")

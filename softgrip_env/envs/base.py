@@ -77,7 +77,18 @@ from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
 from softgrip_env.render import FrameRenderer
 
 RENDER_MODES = ("rgb_array", "depth_array")
-"""``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
+"""Offscreen ``render_mode`` values: an RGB frame (uint8) or a depth frame in metres (float32)."""
+
+HUMAN_RENDER_MODE = "human"
+"""MuJoCo's interactive viewer (``mujoco.viewer.launch_passive``), updated at every ``render()``. It
+needs a display: it is listed in the tasks' ``metadata["render_modes"]`` only where ``DISPLAY`` or
+``WAYLAND_DISPLAY`` is set when the package is imported, and asking for it without one is refused
+when the env is made."""
+
+
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
 
 OBS_MODES = ("state", "dict", "pixels", "state+pixels")
 """``obs_mode`` values (see :class:`SoftGripEnv`)."""
@@ -170,7 +181,10 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         ValueError: a value outside its valid range.
     """
 
-    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    metadata: dict[str, Any] = {
+        "render_modes": list(RENDER_MODES) + ([HUMAN_RENDER_MODE] if _has_display() else []),
+        "render_fps": 50,
+    }
     """Gymnasium's metadata (an instance attribute in ``gymnasium.Env``); ``render_fps`` follows ``ctrl_dt_s``."""
     SCENE: ClassVar[str] = "static_ball"
     HAS_LIFT: ClassVar[bool] = False
@@ -201,8 +215,16 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"{sorted(self.valid_kwargs())}"
             )
         registry.check_name(finger_model)
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode={render_mode!r} is invalid: valid values are None and {RENDER_MODES}")
+        if render_mode is not None and render_mode not in RENDER_MODES + (HUMAN_RENDER_MODE,):
+            raise ValueError(
+                f"render_mode={render_mode!r} is invalid: valid values are None, {RENDER_MODES} and "
+                f"{HUMAN_RENDER_MODE!r} (with a display)"
+            )
+        if render_mode == HUMAN_RENDER_MODE and not _has_display():
+            raise ValueError(
+                "render_mode='human' is invalid here: MuJoCo's viewer needs a display and neither DISPLAY nor "
+                "WAYLAND_DISPLAY is set; valid here are None, 'rgb_array' and 'depth_array'"
+            )
         if not isinstance(shared_pressure, bool):
             raise TypeError(f"shared_pressure={shared_pressure!r} must be a bool")
         if camera not in names.CAMERAS:
@@ -280,6 +302,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self.state_observation_space = self.observation_space
         """The flat state Box, whatever ``obs_mode`` presents."""
         self._pixel_renderer: FrameRenderer | None = None
+        self._viewer: Any = None  # the human viewer's handle (render_mode="human")
         if obs_mode != "state":
             self.observation_space = self._mode_space(obs_mode)
         self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
@@ -300,14 +323,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._bind_views()
 
     # ------------------------------------------------------------------ copies
-    _UNCOPIED: ClassVar[tuple[str, ...]] = ("_renderer", "_pixel_renderer")
+    _UNCOPIED: ClassVar[tuple[str, ...]] = ("_renderer", "_pixel_renderer", "_viewer")
     """Attributes a copy does not take: the renderer (a GL context) is made again on the copy's first render."""
 
     def __getstate__(self) -> dict[str, Any]:
         """The env's attributes for pickle, deepcopy and cloudpickle, less the renderer and the views
         into ``MjData`` (made again by ``__setstate__`` on the copy's own buffers)."""
         state = {k: v for k, v in self.__dict__.items() if k not in self._view_names and k not in self._UNCOPIED}
-        state["_renderer"] = state["_pixel_renderer"] = None
+        state["_renderer"] = state["_pixel_renderer"] = state["_viewer"] = None
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -643,6 +666,13 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
             return None
+        if self.render_mode == "human":
+            if self._viewer is None:
+                import mujoco.viewer  # type: ignore[import-untyped]  # the wheel types mujoco, not its viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+            self._viewer.sync()
+            return None
         if self._renderer is None:
             self._renderer = FrameRenderer(self.model, self.width, self.height, fast=True)
         if self.render_mode == "rgb_array":
@@ -657,6 +687,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._pixel_renderer is not None:
             self._pixel_renderer.close()
             self._pixel_renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
 
     # ------------------------------------------------------------------ actions
     def _check_action(self, action: Any) -> list[float]:

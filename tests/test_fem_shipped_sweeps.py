@@ -128,13 +128,8 @@ def test_at_a_given_pressure_a_smaller_spacing_gives_a_higher_average_ball_stres
 # ---------------------------------------------------------------------- both load cases
 LOAD_CASE_DIRS = {"paper": SWEEPS, "physical": SWEEPS / "physical"}
 ALL_FILES = ("free", "ball_rs30", "ball_rs35", "ball_rs40", "free_ball_rs30", "free_ball_rs35", "free_ball_rs40")
-SHIPPED = {
-    "paper": ALL_FILES,
-    "physical": ("free", "ball_rs30", "ball_rs35", "free_ball_rs30", "free_ball_rs35"),
-}
-"""The files shipped per load case (calibration/README.md lists them); the physical static ball at
-RS 40 mm and free ball at RS 40 mm are made by ``scripts/run_fem_sweep.py --shipped physical`` but
-not shipped (see calibration/README.md)."""
+SHIPPED = {"paper": ALL_FILES, "physical": ALL_FILES}
+"""The files shipped per load case (calibration/README.md lists them)."""
 SHIPPED_CASES = [(lc, name) for lc, names in SHIPPED.items() for name in names]
 
 
@@ -165,14 +160,21 @@ def test_every_shipped_sweep_names_its_load_case_and_case(load_case, name):
 @pytest.mark.parametrize("name", SHIPPED["physical"])
 def test_physical_rib_walls_overlap_less_than_two_percent_of_their_thickness(name):
     """With self-contact the walls touch (from about 10 kPa) but never pass through each other:
-    the remaining penalty overlap stays below 2 % of the 1 mm wall at every pressure, and the
-    fingertips never reach the base plate under the 50 mm ball."""
+    the remaining penalty overlap stays below 2 % of the 1 mm wall at every pressure. Under the 50
+    mm ball the fingertips stay clear of the base plate, except at RS 40 mm and 60 kPa, where the
+    finger, on the ball since 25 kPa, wraps far enough round it to touch the plate lightly: less than
+    a tenth of the finger's force on the ball (measured 0.10 N against 1.59 N)."""
     meta, cols = _read_case("physical", name)
     t_mm = meta["config"]["geometry"]["wall_thickness_m"] * 1e3
     assert cols["self_contact_overlap_max_mm"].max() > 0
     assert cols["self_contact_overlap_max_mm"].max() < 0.02 * t_mm
     assert cols["min_rib_gap_mm"].min() > -0.02 * t_mm
-    assert np.all(cols["plate_contact_force_n"] == 0.0)
+    plate = cols["plate_contact_force_n"]
+    if name.endswith("rs40"):
+        assert np.all(plate[cols["pressure_kpa"] < 60] == 0.0)
+        assert plate[-1] < 0.1 * cols["contact_force_n"][-1]
+    else:
+        assert np.all(plate == 0.0)
 
 
 @pytest.mark.parametrize(

@@ -65,15 +65,21 @@ def _episode(env: gym.Env, policy: Policy, seed: int) -> tuple[float, bool]:
             return total, success
 
 
-def reference_returns(env_id: str, episodes: int = EPISODES) -> dict[str, dict[str, Any]]:
-    """Returns (and successes, where the task defines them) of the random and scripted policies."""
-    env = gym.make(env_id)
+def reference_returns(env: gym.Env, episodes: int = EPISODES) -> dict[str, dict[str, Any]]:
+    """Returns (and successes, where the task defines them) of the random and scripted policies on
+    ``env`` (as ``gym.make`` returns it, with its time limit)."""
     out = {}
     for name, make in (("random", _random_policy), ("scripted", _scripted_policy)):
         runs = [_episode(env, make(env, seed), seed) for seed in range(episodes)]
         out[name] = {"returns": [r for r, _ in runs], "successes": sum(s for _, s in runs)}
-    env.close()
     return out
+
+
+def _summary(env_id: str) -> str:
+    """The first line of the task class's docstring (read from its entry point: no env is made)."""
+    entry = gym.spec(env_id).entry_point
+    cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    return (inspect.getdoc(cls) or "").partition("\n")[0].strip()
 
 
 def _space_text(space: gym.Space) -> str:
@@ -109,8 +115,8 @@ def task_section(env_id: str, episodes: int = EPISODES) -> str:
         f"| batched vector env | {'yes' if spec.vector_entry_point is not None else 'no'} |",
         "",
     ]
+    ref = reference_returns(env, episodes)
     env.close()
-    ref = reference_returns(env_id, episodes)
     lines += [
         f"Returns over {episodes} seeded episodes (seeds 0-{episodes - 1}), each run to its end:",
         "",
@@ -141,10 +147,7 @@ def task_page(episodes: int = EPISODES) -> str:
         "| --- | --- |",
     ]
     for env_id in ENV_IDS:
-        env = gym.make(env_id)
-        doc = inspect.getdoc(type(env.unwrapped)) or ""
-        env.close()
-        head.append(f"| [`{env_id}`](#{_anchor(env_id)}) | {doc.partition(chr(10))[0].strip()} |")
+        head.append(f"| [`{env_id}`](#{_anchor(env_id)}) | {_summary(env_id)} |")
     return "\n".join(head + [""] + [task_section(env_id, episodes) for env_id in ENV_IDS])
 
 

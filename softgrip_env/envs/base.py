@@ -285,6 +285,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.HAS_LIFT:
             self.action_structure["mount_lift"] = 1
         self.action_space = spaces.Box(-1.0, 1.0, shape=(sum(self.action_structure.values()),), dtype=np.float32)
+        self._action_shape: tuple[int, ...] = self.action_space.shape  # read every step (Box.shape is a property)
         self._n_pressure_actions = n_p
         terms = self._observation_terms()
         self.observation_structure: dict[str, int] = {t.name: t.size(self.n_fingers) for t in terms}
@@ -306,12 +307,12 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if obs_mode != "state":
             self.observation_space = self._mode_space(obs_mode)
         self._inv_max_pressure: float = 1.0 / self.max_pressure_pa
+        self._inv_max_pressure_per_finger = np.full(self.n_fingers, self._inv_max_pressure)
         self._half_max_pressure_pa: float = 0.5 * self.max_pressure_pa
 
         self.reward_weights: dict[str, float] = self._resolve_reward_weights(reward_weights)
 
-        self._p_cmd_pa = np.zeros(self.n_fingers)
-        self._p_cmd_values: list[float] = [0.0] * self.n_fingers  # the same commands as Python floats (Pa)
+        self._p_cmd_values: list[float] = [0.0] * self.n_fingers  # the pressure commands as Python floats (Pa)
         self._force_values: list[float] = [0.0] * self.n_fingers  # the normal forces as Python floats (N)
         self._p_pa = np.zeros(self.n_fingers)  # filtered chamber pressures at the observed instant (Pa)
         self._obs = np.zeros(n_obs)  # the observation, written in place every step
@@ -369,6 +370,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         for term, weight in self.reward_weights.items():
             fn, sign = self._term_method(term)
             self._terms.append((f"reward_{term}", weight, sign, fn))
+        # what the step evaluates: (info key, sign * weight, term); (sign * weight) * x is the product
+        # sign * weight * x, evaluated left to right
+        self._step_terms = [(key, sign * weight, fn) for key, weight, sign, fn in self._terms]
 
     def get_state(self) -> dict[str, Any]:
         """The env's whole state (a new, independent and picklable dict).
@@ -416,7 +420,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _task_state(self) -> dict[str, Any]:
         """Hook: the task's own state (extend with super); copied by the caller."""
         return {
-            "p_cmd_pa": self._p_cmd_pa,
+            "p_cmd_pa": self._p_cmd_pa,  # an array, as before the commands were kept as Python values
             "p_pa": self._p_pa,
             "obs": self._obs,
             "mount_target_m": self._mount_target_m,
@@ -428,15 +432,14 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _set_task_state(self, task: dict[str, Any]) -> None:
         """Hook: restore what :meth:`_task_state` gave (extend with super); ``task`` is a private copy."""
-        self._p_cmd_pa[:] = task["p_cmd_pa"]
-        self._p_cmd_values = self._p_cmd_pa.tolist()
+        self._p_cmd_values = np.asarray(task["p_cmd_pa"], dtype=np.float64).tolist()
         self._p_pa[:] = task["p_pa"]
         self._obs[:] = task["obs"]
         self._force_values = self._forces_n.tolist()
         self._mount_target_m = task["mount_target_m"]
         self._unstable = task["unstable"]
         self._unstable_warnings = task["unstable_warnings"]
-        self._last_obs = task["last_obs"]
+        self._last_obs[:] = task["last_obs"]  # the buffer that _finish_obs writes
         self._last_info = task["last_info"]
 
     # ------------------------------------------------------------------ construction helpers
@@ -604,7 +607,6 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             raise TypeError(f"options={options!r} must be a mapping or None")
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        self._p_cmd_pa[:] = 0.0
         self._p_cmd_values = [0.0] * self.n_fingers
         self._mount_target_m = 0.0
         self._unstable = False
@@ -614,7 +616,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         self._after_physics(reset=True)
         obs = self._finish_obs()
         info = self._get_info()
-        self._last_obs, self._last_info = obs, info
+        self._last_info = info
         return self._present(obs), dict(info)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -651,12 +653,12 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = self._finish_obs()
         info = self._get_info()
         reward = 0.0
-        for key, weight, sign, fn in self._terms:
-            value = sign * weight * float(fn(self))
+        for key, scale, fn in self._step_terms:
+            value = scale * float(fn(self))
             info[key] = value
             reward += value
         terminated = bool(self._terminated())
-        self._last_obs, self._last_info = obs, info
+        self._last_info = info
         if self.reward_mode == "sparse":
             reward = 1.0 if info["is_success"] else 0.0
         return self._present(obs), reward, terminated, False, info
@@ -691,13 +693,18 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             self._viewer.close()
             self._viewer = None
 
+    @property
+    def _p_cmd_pa(self) -> np.ndarray:
+        """The pressure commands of the last step (Pa, per finger; a new array)."""
+        return np.array(self._p_cmd_values)
+
     # ------------------------------------------------------------------ actions
     def _check_action(self, action: Any) -> list[float]:
         """The action as Python floats (float64: a float32 action converts exactly), clipped to [-1, 1].
 
         A few values: Python arithmetic on them costs less than numpy's per-call overhead, and gives
         the same float64 results."""
-        shape = self.action_space.shape
+        shape = self._action_shape
         if type(action) is np.ndarray and action.shape == shape and action.dtype.kind == "f":
             values = action.tolist()
         else:
@@ -713,7 +720,8 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
             if a.shape != shape:
                 raise ValueError(f"action has shape {a.shape}: expected {shape} ({self.action_structure})")
             values = a.tolist()
-        if all(-1.0 <= v <= 1.0 for v in values):  # the common case; NaN fails the comparison
+        total = sum(values)  # NaN anywhere makes it NaN, which is not equal to itself
+        if -1.0 <= min(values) and max(values) <= 1.0 and total == total:  # the common case, in three builtins
             return values
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"action={values} contains NaN or infinity: valid range is [-1, 1]")
@@ -724,8 +732,7 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         half = self._half_max_pressure_pa
         commands = [(v + 1.0) * half for v in a[:n_p]]
         self._p_cmd_values = commands if n_p == self.n_fingers else commands * self.n_fingers  # or one shared
-        self._p_cmd_pa[:] = self._p_cmd_values
-        self._v_p_ctrl[:] = self._p_cmd_pa
+        self._v_p_ctrl[:] = self._p_cmd_values
         if self.HAS_LIFT:
             self._apply_lift(a[n_p])
 
@@ -736,8 +743,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     def _read_state(self) -> None:
         """Copy the observed parts of ``qpos``, ``qvel`` and ``act`` (read before the last substep
         integrates them) into the observation."""
-        self._p_pa[:] = self._v_p_act
-        np.multiply(self._p_pa, self._inv_max_pressure, out=self._o_pressure)
+        act = self._v_p_act
+        self._p_pa[:] = act
+        np.multiply(act, self._inv_max_pressure_per_finger, out=self._o_pressure)
         if self._v_object_vel is not None:
             self._o_object_vel[:] = self._v_object_vel
         if self.HAS_LIFT:  # the object's velocity relative to the mount, which only slides vertically
@@ -758,17 +766,20 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return float(self._o_mount[0])
 
     def _finish_obs(self) -> np.ndarray:
-        """The observation clipped to the observation space's bounds (a new array)."""
-        obs = np.maximum(self._obs, self._obs_low)  # np.clip's result, without its Python wrapper
-        return np.minimum(obs, self._obs_high, out=obs)
+        """The observation clipped to the observation space's bounds, written into ``self._last_obs``
+        (the last finite observation, which a diverged step returns again) and returned; the caller
+        presents a copy of it."""
+        clipped = self._last_obs
+        np.maximum(self._obs, self._obs_low, out=clipped)  # np.clip's result, without its Python wrapper
+        return np.minimum(clipped, self._obs_high, out=clipped)
 
     def _get_info(self) -> dict[str, Any]:
-        forces = self._forces_n.copy()
+        forces = self._force_values
         info: dict[str, Any] = {
-            "chamber_pressure_cmd_pa": self._p_cmd_pa.copy(),
+            "chamber_pressure_cmd_pa": np.array(self._p_cmd_values),
             "chamber_pressure_pa": self._p_pa.copy(),
-            "contact_force_n": forces,
-            "finger_contact": np.array([f > 0.0 for f in self._force_values]),
+            "contact_force_n": np.array(forces),  # the observation's force part, to the last bit
+            "finger_contact": np.array([f > 0.0 for f in forces]),
             "sim_unstable": False,
         }
         self._task_info(info)

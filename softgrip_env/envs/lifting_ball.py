@@ -12,7 +12,7 @@ import mujoco
 from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
 from softgrip_env.envs.base import SoftGripEnv
-from softgrip_env.envs.objects import lowest_point_below_centre_m
+from softgrip_env.envs.objects import SPHERE_GEOM_TYPE, lowest_point_below_centre_m
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 
@@ -276,6 +276,9 @@ class LiftingBallEnv(SoftGripEnv):
         model's object changes."""
         g = self._obj_geom
         self._obj_shape: tuple[int, list[float]] = (int(self.model.geom_type[g]), self.model.geom_size[g].tolist())
+        kind, size = self._obj_shape
+        # a sphere's lowest point lies its radius below its centre in any pose: no per-step work
+        self._sphere_below_m: float | None = size[0] if kind == SPHERE_GEOM_TYPE else None
 
     def _make_views(self) -> None:
         super()._make_views()
@@ -297,10 +300,9 @@ class LiftingBallEnv(SoftGripEnv):
 
     def object_height_m(self) -> float:
         """Height of the object's lowest point above the base plate's upper face (m)."""
-        kind, size = self._obj_shape
-        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-            below = size[0]
-        else:
+        below = self._sphere_below_m
+        if below is None:
+            kind, size = self._obj_shape
             below = lowest_point_below_centre_m(kind, size, self._v_obj_geom_xmat.tolist())
         return self._v_obj_geom_xpos.item(2) - below - self._plate_top_m
 

@@ -26,6 +26,10 @@ _GEOM_TYPES = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
 }
 
+SPHERE_GEOM_TYPE, CYLINDER_GEOM_TYPE, BOX_GEOM_TYPE = (int(t) for t in _GEOM_TYPES.values())
+"""The object shapes' MuJoCo geom type codes as Python ints: comparing an int with MuJoCo's enum members costs about a
+microsecond each (a per-step cost in the tasks); with ints, tens of nanoseconds."""
+
 
 @dataclass(frozen=True, kw_only=True)
 class ObjectSpec:
@@ -262,11 +266,12 @@ def lowest_point_below_centre_m(
         geom_size: MuJoCo ``geom_size`` (m).
         xmat: the geom's world orientation, 9 values row-major (dimensionless).
     """
-    if geom_type == mujoco.mjtGeom.mjGEOM_SPHERE:
+    kind = int(geom_type)
+    if kind == SPHERE_GEOM_TYPE:
         return float(geom_size[0])
     zx, zy, zz = xmat[6], xmat[7], xmat[8]  # world z in the geom frame: third row of the rotation
-    if geom_type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+    if kind == CYLINDER_GEOM_TYPE:
         return float(geom_size[0] * math.sqrt(max(0.0, 1.0 - zz * zz)) + geom_size[1] * abs(zz))
-    if geom_type == mujoco.mjtGeom.mjGEOM_BOX:
+    if kind == BOX_GEOM_TYPE:
         return float(geom_size[0] * abs(zx) + geom_size[1] * abs(zy) + geom_size[2] * abs(zz))
     raise ValueError(f"geom type {geom_type} is not a sphere, cylinder or box")

@@ -49,15 +49,21 @@ class _StressEvaluator:
                 coef[j, _SURROGATE_FEATURES.index(feature)] = c
         self._coef: list[tuple[float, float, float, float]] = [(a, b, c, d) for a, b, c, d in coef.tolist()]
 
-    def items(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> zip:
-        """``(quantity, stresses (Pa) per finger)`` pairs for each finger's chamber pressure (Pa) and
-        contact force (N), the stresses clipped at zero."""
-        p, f = pressure_pa.tolist(), force_n.tolist()
-        values = [
-            np.array([max(c0 * a + c1 * (a * a) + c2 * b + c3 * (b * a), 0.0) for a, b in zip(p, f, strict=True)])
-            for c0, c1, c2, c3 in self._coef
-        ]
-        return zip(self.keys, values, strict=True)
+    def items(self, pressure_pa: np.ndarray | list[float], force_n: np.ndarray | list[float]) -> dict[str, np.ndarray]:
+        """``{quantity: stresses (Pa) per finger}`` for each finger's chamber pressure (Pa) and contact
+        force (N) (arrays or Python floats), the stresses clipped at zero. The values are the rows of one
+        new array: one allocation for all quantities (the per-array cost is most of the work here)."""
+        p = pressure_pa.tolist() if isinstance(pressure_pa, np.ndarray) else pressure_pa
+        f = force_n.tolist() if isinstance(force_n, np.ndarray) else force_n
+        features = [(a, a * a, b, b * a) for a, b in zip(p, f, strict=True)]  # p, p^2, F, F p per finger
+        values = np.array(
+            [
+                max(c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3, 0.0)
+                for c0, c1, c2, c3 in self._coef
+                for x0, x1, x2, x3 in features
+            ]
+        )
+        return dict(zip(self.keys, values.reshape(len(self._coef), len(features)), strict=True))  # its rows
 
     def arrays(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> dict[str, np.ndarray]:
         """The same stresses (Pa) for arrays of pressures (Pa) and forces (N) of any equal shape."""
@@ -226,8 +232,12 @@ class StaticBallEnv(SoftGripEnv):
     def contact_force_net_n(self) -> np.ndarray:
         """Magnitude of each finger's net contact force on the ball, normal and friction (N, (n_fingers,)),
         at the observed instant (the start of the last physics substep)."""
+        return np.array(self._net_force_values())
+
+    def _net_force_values(self) -> list[float]:
+        """:meth:`contact_force_net_n` as Python floats (a few values: Python arithmetic)."""
         v = self._v_sensor[self._net_force_idx] if self._net_force_view is None else self._net_force_view
-        return np.array([math.sqrt(x * x + y * y + z * z) for x, y, z in v.tolist()])  # a few values: Python
+        return [math.sqrt(x * x + y * y + z * z) for x, y, z in v.tolist()]
 
     def _after_physics(self, reset: bool) -> None:
         super()._after_physics(reset)
@@ -235,8 +245,8 @@ class StaticBallEnv(SoftGripEnv):
             self.queries.set_reference_surface(self.data)
 
     def _task_info(self, info: dict[str, Any]) -> None:
-        net = self.contact_force_net_n()
-        info["contact_force_net_n"] = net
+        net = self._net_force_values()
+        info["contact_force_net_n"] = np.array(net)
         if self.deformation_info:
             avg, mx = self.queries.surface_deformation_m(self.data)
             info["total_deformation_avg_m"] = float(avg.mean())
@@ -244,7 +254,7 @@ class StaticBallEnv(SoftGripEnv):
             info["finger_deformation_avg_m"] = avg
             info["finger_deformation_max_m"] = mx
         if self._stress is not None:
-            info.update(self._stress.items(info["chamber_pressure_pa"], net))
+            info.update(self._stress.items(info["chamber_pressure_pa"], net))  # the net force as Python floats
 
     def _reward_grip(self) -> float:
         return rewards.balanced_grip(self._force_values, self.target_force_n)

@@ -14,6 +14,9 @@ import softgrip_env  # noqa: F401  (registers the tasks)
 from softgrip_env.envs.registration import BATCHED_ENV_IDS
 from softgrip_env.envs.vector import GraspVectorEnv, LiftingBallVectorEnv, SoftGripVectorEnv
 
+FLAT_TASK_IDS = ("SoftGrip/StaticBall-v0", "SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0")
+"""The tasks whose batched envs are in ``vector.py``; those of the tasks with headroom (a dict observation
+among them) follow single envs in ``tests/test_envs_vector_headroom.py``."""
 N_WORLDS = 3
 EPISODE_STEPS = 40
 """A short time limit (steps), so that a run of a few hundred steps crosses several autoresets."""
@@ -70,7 +73,7 @@ def _run_both(single, batched, actions, inject=None):
     return ends, force
 
 
-@pytest.mark.parametrize("env_id", BATCHED_ENV_IDS)
+@pytest.mark.parametrize("env_id", FLAT_TASK_IDS)
 def test_batched_vector_env_follows_single_envs_bit_for_bit_across_autoresets(env_id):
     """World i of the batched env is a single env seeded ``seed + i`` in a SyncVectorEnv: observations,
     rewards, flags and infos agree to the last bit (no tolerance: the batch runs ``mj_step`` on the
@@ -235,20 +238,37 @@ def test_vector_api_spaces_metadata_and_determinism(env_id):
     assert envs.spec is not None and envs.spec.id == env_id
     obs, _ = envs.reset(seed=4)
     again, _ = envs.reset(seed=4)
-    assert np.array_equal(obs, again) and obs is not again
     assert obs in envs.observation_space
     out = envs.step(envs.action_space.sample())
     obs2, reward, terminated, truncated, info = out
-    assert obs2 in envs.observation_space and obs2 is not obs
+    assert obs2 in envs.observation_space
+    for name, (part, part_again, part2) in _parts(obs, again, obs2).items():  # a dict observation part by part
+        assert np.array_equal(part, part_again), name
+        assert part is not part_again and part2 is not part, name
     assert reward.shape == (2,) and reward.dtype == np.float64
     assert terminated.dtype == np.bool_ and truncated.dtype == np.bool_
     assert all(info[f"_{k}"].all() for k in info if not k.startswith("_"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # Gymnasium's observation wrappers warn without autoreset_mode
-        wrapped = gym.wrappers.vector.TransformObservation(envs, lambda o: 2.0 * o, envs.observation_space)
-    assert np.array_equal(wrapped.reset(seed=4)[0], 2.0 * obs)
+        wrapped = gym.wrappers.vector.TransformObservation(envs, _doubled, envs.observation_space)
+    for name, (part, part_wrapped) in _parts(obs, wrapped.reset(seed=4)[0]).items():
+        assert np.array_equal(part_wrapped, 2.0 * part), name
     single.close()
     envs.close()
+
+
+def _doubled(observation):
+    """Twice the observation (each part of a dict one)."""
+    if isinstance(observation, dict):
+        return {key: 2.0 * value for key, value in observation.items()}
+    return 2.0 * observation
+
+
+def _parts(*observations) -> dict[str, tuple[np.ndarray, ...]]:
+    """The parts of each observation, by name: a flat one is its one part."""
+    if isinstance(observations[0], dict):
+        return {key: tuple(o[key] for o in observations) for key in observations[0]}
+    return {"observation": observations}
 
 
 def test_episode_statistics_wrapper_sees_the_time_limit():

@@ -13,7 +13,7 @@ import gymnasium
 NAMESPACE = "SoftGrip"
 
 # id, entry point, batched vector entry point (gym.make_vec(..., vectorization_mode="vector_entry_point"),
-# softgrip_env/envs/vector.py), max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s),
+# softgrip_env/envs/vector.py, vector_headroom.py), max_episode_steps (at the default 50 Hz control: 4 s, 8 s, 8 s),
 # reward_threshold, kwargs.
 # The kwargs are empty: each task's defaults live in its class, and the actuation defaults to
 # the finger model's default fitted file (its default_fitted_file in softgrip_env/mjcf/finger_models/;
@@ -39,13 +39,28 @@ _TASKS: tuple[tuple[str, str, str | None, int, float | None, dict[str, Any]], ..
 )
 
 # Tasks with headroom (issue 14): objects drawn near the grip limit (softgrip_env/envs/near_limit.py),
-# on which the open-loop 60 kPa ramp-then-lift succeeds on fewer than half of the episodes. They have
-# no batched vector env yet (gym.make_vec gives Gymnasium's SyncVectorEnv of single envs) and no
-# reward_threshold (success is a state rule there, not a return).
+# on which the open-loop 60 kPa ramp-then-lift succeeds on fewer than half of the episodes. Their
+# batched vector envs are in softgrip_env/envs/vector_headroom.py. They have no reward_threshold
+# (success is a state rule there, not a return).
+_HEADROOM = "softgrip_env.envs.vector_headroom"
 _TASKS += (
-    ("PickPlace-v0", "softgrip_env.envs.pick_place:PickPlaceEnv", None, 400, None, {}),
-    ("StressAwareGrasp-v0", "softgrip_env.envs.stress_aware_grasp:StressAwareGraspEnv", None, 400, None, {}),
-    ("DisturbedLift-v0", "softgrip_env.envs.disturbed_lift:DisturbedLiftEnv", None, 400, None, {}),
+    ("PickPlace-v0", "softgrip_env.envs.pick_place:PickPlaceEnv", f"{_HEADROOM}:PickPlaceVectorEnv", 400, None, {}),
+    (
+        "StressAwareGrasp-v0",
+        "softgrip_env.envs.stress_aware_grasp:StressAwareGraspEnv",
+        f"{_HEADROOM}:StressAwareGraspVectorEnv",
+        400,
+        None,
+        {},
+    ),
+    (
+        "DisturbedLift-v0",
+        "softgrip_env.envs.disturbed_lift:DisturbedLiftEnv",
+        f"{_HEADROOM}:DisturbedLiftVectorEnv",
+        400,
+        None,
+        {},
+    ),
 )
 
 ENV_IDS: tuple[str, ...] = tuple(f"{NAMESPACE}/{name}" for name, *_ in _TASKS)

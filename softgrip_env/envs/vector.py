@@ -165,6 +165,8 @@ class SoftGripVectorEnv(VectorEnv):
                 f"(render a single env, gym.make(id, render_mode=...))"
             )
         for name, default in (("obs_mode", "state"), ("reward_mode", "dense")):
+            if name == "obs_mode" and not self.TASK.PRESENTS_OBS_MODES:
+                continue  # a task with one observation of its own (the goal-conditioned dict) refuses the others itself
             if kwargs.get(name, default) != default:
                 raise ValueError(
                     f"{name}={kwargs[name]!r} is invalid for the batched vector env: valid value is {default!r} "
@@ -385,7 +387,7 @@ class SoftGripVectorEnv(VectorEnv):
             mujoco.mj_getState(w.model, w.data, b.state[i], _STATE_SPEC)
             b.warning[i, :, 0] = w.data.warning.lastinfo
             b.warning[i, :, 1] = w.data.warning.number
-            self._obs[i] = obs
+            self._store_reset_obs(i, obs)
             self._elapsed[i] = 0
             self._reset_world_arrays(i, w)
             self._add_info(infos, info, i)
@@ -395,6 +397,10 @@ class SoftGripVectorEnv(VectorEnv):
         if self.PER_WORLD_MODELS:
             b.set_models([w.model for w in self.worlds])  # the resets edited them: set them again
         return infos
+
+    def _store_reset_obs(self, i: int, obs: Any) -> None:
+        """Hook: keep world ``i``'s reset observation (the single task's, as its ``reset`` returned it)."""
+        self._obs[i] = obs
 
     def _remember_info(self, infos: Mapping[str, Any], rows: np.ndarray) -> None:
         """Keep the rows ``rows`` of ``infos`` as those worlds' last info (what a diverged step repeats)."""
@@ -739,13 +745,17 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
         info["mount_height_m"] = self._obs_new[:, self._obs_parts["mount_height_m"].start].copy()
         info["object_height_m"] = self._height_new.copy()
         info["hold_time_s"] = self._hold_new * self.ctrl_dt_s
-        info["is_success"] = self._hold_new >= self._hold_needed
+        info["is_success"] = self._success()
+
+    def _success(self) -> np.ndarray:
+        """Which worlds meet the success rule this step (the single task's ``is_success``)."""
+        return self._hold_new >= self._hold_needed
 
     def _vreward_lift(self) -> np.ndarray:
         return np.minimum(np.maximum(self._height_new / lifting_ball.SUCCESS_HEIGHT_M, 0.0), 1.0)
 
     def _vreward_held(self) -> np.ndarray:
-        return np.where(self._hold_new >= self._hold_needed, 1.0, 0.0)
+        return np.where(self._success(), 1.0, 0.0)
 
     def _terminated(self) -> np.ndarray:
         xy = self._cur[self._pos_field][:, self._frame_index, :2]
@@ -767,13 +777,16 @@ class GraspVectorEnv(LiftingBallVectorEnv):
 
     def _reset_world_arrays(self, i: int, w: SoftGripEnv) -> None:
         super()._reset_world_arrays(i, w)
+        self._add_info(self._episode_info, self._episode_values(w), i)
+
+    def _episode_values(self, w: SoftGripEnv) -> dict[str, Any]:
+        """The info keys that world ``w``'s task fixes for the episode at its reset (extend with super)."""
         assert isinstance(w, GraspEnv)
-        episode = {
+        return {
             **w._object_info,
             "free_closure_overlap_m": w._overlap_m.copy(),
             "blocked_closure_force_n": w._blocked_force_n.copy(),
         }
-        self._add_info(self._episode_info, episode, i)
 
     def _below_centre_m(self) -> np.ndarray:
         """How far each world's object's lowest point lies below its centre (m)

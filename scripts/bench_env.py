@@ -18,7 +18,8 @@ copies are timed too (all copies' steps counted).
 The batched vector envs (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point",
 n_threads=T)``, ``softgrip_env/envs/vector.py``) are timed beside the raw physics of the same N
 worlds, for every N of ``--batched-n`` (1, 8, 64) and T of ``--batched-threads`` (1, 2) (``--no-batched``
-skips them). Every control step is timed twice, back to back, so that the machine's load hits both
+skips them), for every id of ``BATCHED_ENV_IDS`` (every registered task; ``--batched-ids`` picks some).
+Every control step is timed twice, back to back, so that the machine's load hits both
 alike: the env's ``step`` call, and then its raw physics: a second ``mujoco.batch.Batch`` of the same
 model(s) and thread count, given (outside the timings) the env batch's state rows and warning counters
 of the step's start and the controls the env wrote, steps ``n_substeps`` (one ``Batch.step`` call, no
@@ -235,11 +236,14 @@ def run(
     vector: bool,
     batched: tuple[tuple[int, ...], tuple[int, ...], int, int] | None = None,
     single: bool = True,
+    batched_ids: tuple[str, ...] | None = None,
 ) -> dict[str, Any]:
     """Run every case; return the JSON document. ``batched``: (N values, thread counts, steps, block)
-    of the batched vector env runs, or None to skip them."""
+    of the batched vector env runs, or None to skip them; ``batched_ids``: the ids they run (None: all of
+    ``BATCHED_ENV_IDS``)."""
     os.environ.setdefault("MUJOCO_GL", "disable")  # nothing renders here
     import softgrip_env  # noqa: F401  (registers the tasks)
+    from softgrip_env.envs.registration import BATCHED_ENV_IDS
     from softgrip_env.provenance import machine, provenance
 
     loads = [os.getloadavg()]
@@ -259,8 +263,8 @@ def run(
     batched_results = []
     if batched is not None:
         sizes, threads, b_steps, b_block = batched
-        for label in VECTOR_LABELS:
-            env_id = f"SoftGrip/{label}"
+        for env_id in BATCHED_ENV_IDS if batched_ids is None else batched_ids:
+            label = env_id.removeprefix("SoftGrip/")
             for n_threads in threads:
                 for num_envs in sizes:
                     entry = {"label": label, "env_id": env_id, "mode": "batched"}
@@ -289,6 +293,7 @@ def run(
                 "n_threads": list(batched[1]),
                 "steps": batched[2],
                 "block": batched[3],
+                "env_ids": list(BATCHED_ENV_IDS if batched_ids is None else batched_ids),
             },
             "target_batched_vs_raw": TARGET_BATCHED_SHARE,
         },
@@ -315,8 +320,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batched-threads", type=int, nargs="+", default=[1, 2], help="batch threads (count)")
     parser.add_argument("--batched-steps", type=int, default=300, help="control steps per batched case (count)")
     parser.add_argument("--batched-block", type=int, default=20, help="control steps per batched block (count)")
+    parser.add_argument(
+        "--batched-ids", nargs="+", default=None, help="ids of the batched runs (default: every batched id)"
+    )
     parser.add_argument("--only-batched", action="store_true", help="skip the single-env and Sync/Async cases")
     args = parser.parse_args(argv)
+    if args.batched_ids is not None:
+        os.environ.setdefault("MUJOCO_GL", "disable")  # before anything imports mujoco: nothing renders here
+        from softgrip_env.envs.registration import BATCHED_ENV_IDS
+
+        unknown = sorted(set(args.batched_ids) - set(BATCHED_ENV_IDS))
+        if unknown:
+            parser.error(f"--batched-ids {unknown} are invalid: valid ids are {list(BATCHED_ENV_IDS)}")
     for label in ("batched_steps", "batched_block"):
         if getattr(args, label) < 1:
             parser.error(f"--{label.replace('_', '-')}={getattr(args, label)} is invalid: valid range is integers >= 1")
@@ -341,6 +356,7 @@ def main(argv: list[str] | None = None) -> int:
         vector=args.vector,
         batched=batched,
         single=not args.only_batched,
+        batched_ids=None if args.batched_ids is None else tuple(args.batched_ids),
     )
     from softgrip_env.io_utils import atomic_write_json
 

@@ -194,6 +194,38 @@ def test_scripted_episodes_follow_single_envs_bit_for_bit(env_id):
     batched.close()
 
 
+@pytest.mark.parametrize("env_id", ["SoftGrip/PickPlace-v0", "SoftGrip/StressAwareGrasp-v0"])
+def test_a_diverged_world_repeats_its_last_observation_as_the_single_env_does(env_id):
+    """A world whose state turns NaN ends its episode with ``truncated``, ``sim_unstable``, zero reward and
+    its last finite observation (PickPlace: the whole dict, the achieved goal included), exactly as the
+    single env does (bit for bit), and is reset at the next step; the other worlds step on."""
+    single, batched = _pair(env_id, 400)
+    u = batched.unwrapped
+    dof = u._obj_dof
+    single.reset(seed=2)
+    batched.reset(seed=2)
+    actions = _random_actions(single.action_space, 8, seed=5)
+    for k, a in enumerate(actions[:6]):
+        before = _step_both(single, batched, a, k)[0]
+    single.envs[1].unwrapped.data.qvel[dof] = np.nan  # world 1's object velocity, in both
+    u._batch.bind("qvel")[1, dof] = np.nan
+    obs, reward, terminated, truncated, info = _step_both(single, batched, actions[6], 6)
+    assert truncated[1] and info["sim_unstable"][1] and reward[1] == 0.0 and not terminated[1]
+    assert not truncated[[0, 2]].any()
+    for name, (now, then) in _parts(obs, before).items():
+        assert np.array_equal(now[1], then[1]), name  # the last finite observation
+    _, reward, *_ = _step_both(single, batched, actions[7], 7)  # world 1's autoreset
+    assert reward[1] == 0.0
+    single.close()
+    batched.close()
+
+
+def _parts(*observations) -> dict[str, tuple[np.ndarray, ...]]:
+    if isinstance(observations[0], dict):
+        return {key: tuple(o[key] for o in observations) for key in observations[0]}
+    return {"observation": observations}
+
+
 @pytest.mark.parametrize("env_id", HEADROOM_IDS)
 def test_autoreset_is_next_step_and_draws_a_new_episode(env_id):
     """Gymnasium's NEXT_STEP autoreset: the step after an episode's last ignores the world's action and

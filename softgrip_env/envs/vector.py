@@ -1,7 +1,8 @@
 """Native batched vector envs of the SoftGrip tasks: N worlds stepped together in one ``mujoco.batch.Batch``.
 
 ``gym.make_vec("SoftGrip/<Task>-v0", num_envs=N, vectorization_mode="vector_entry_point")`` makes
-one of these (the registered ids carry them as ``vector_entry_point``). The N worlds run on
+one of these (the registered ids carry them as ``vector_entry_point``; those of the tasks with
+headroom, built on :class:`GraspVectorEnv`, are in :mod:`softgrip_env.envs.vector_headroom`). The N worlds run on
 MuJoCo's batch API (``mujoco.batch``: one state row per world, stepped on ``n_threads`` native
 threads with the GIL released), and the observations, rewards, terminations and infos are numpy
 operations over all worlds at once. Given the same seeds and actions, world ``i`` follows exactly

@@ -22,6 +22,12 @@ the batched env reads the drawn values from the task after the reset. No draw ha
   its order), over that world's limits; a step over a limit restarts the world's hold count.
 * **DisturbedLift**: the impulse schedule (which control steps raise the mount's servo target, and
   by how much) is the single env's rule evaluated on each world's counters and draws.
+
+Resets are not batched, as in Grasp: a near-limit reset draws objects until one is in the fingers'
+reach and runs the graspable-range probes on each draw (scratch simulations of a 1 s blocked
+closure), about 9-13 ms per world against 150-210 us per world-step at N = 16 on one thread, so 10-20 %
+of a 400-step episode's time (measured on a loaded 2-core machine). ``scripts/bench_env.py`` leaves
+the steps that reset worlds out of its ratio to the raw physics and reports the rate with them beside it.
 """
 
 from __future__ import annotations

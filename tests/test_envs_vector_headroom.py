@@ -121,6 +121,37 @@ def test_random_actions_follow_single_envs_bit_for_bit_across_autoresets(env_id)
     batched.close()
 
 
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        # the rod fingers, with per-world actuation factors drawn at each reset into each world's model
+        ("SoftGrip/StressAwareGrasp-v0", {"finger_model": "rod", "randomize_actuation": True}),
+        # one pressure action for all fingers, and one physics substep per control step (the observed
+        # state is then the step's starting state)
+        (
+            "SoftGrip/DisturbedLift-v0",
+            {"shared_pressure": True, "ctrl_dt_s": 0.01, **SHORT_KWARGS["SoftGrip/DisturbedLift-v0"]},
+        ),
+    ],
+)
+def test_batched_variants_follow_single_envs_bit_for_bit(env_id, kwargs):
+    """The same identity (no tolerance, as above) for other fingers and action layouts, over 60 random
+    steps of 25-step episodes (two autoresets per world)."""
+    single, batched = _pair(env_id, SHORT_EPISODE_STEPS, **kwargs)
+    for name, want, have in zip(("obs", "info"), single.reset(seed=3), batched.reset(seed=3), strict=True):
+        _assert_identical(want, have, f"reset: {name}")
+    ends, force = 0, 0.0
+    for k, a in enumerate(_random_actions(single.action_space, 60, seed=4)):
+        a[..., :-1] = np.abs(a[..., :-1])  # every pressure action in the upper half (shared_pressure: one)
+        _, _, _, truncated, info = _step_both(single, batched, a, k)
+        ends += int(truncated.sum())
+        force = max(force, float(info["contact_force_n"].max()))
+    assert ends == 2 * N_WORLDS  # two time limits per world: autoresets ran
+    assert force > 0.05  # N: the fingers pressed on the objects
+    single.close()
+    batched.close()
+
+
 EPISODE_STEPS_SCRIPTED = {
     "SoftGrip/PickPlace-v0": 400,
     "SoftGrip/StressAwareGrasp-v0": 300,
@@ -261,8 +292,8 @@ def test_autoreset_is_next_step_and_draws_a_new_episode(env_id):
 def test_compute_reward_gives_the_steps_rewards_and_takes_replay_batches():
     """PickPlace's batched ``compute_reward`` gives every world's step reward to the last bit from the
     returned goals alone (its ``info`` is not read), and relabels a replay batch of any leading shape
-    exactly as the single env's ``compute_reward`` does; the goal itself as the desired goal scores the
-    most a step can (distance 0: reached, no cost)."""
+    ((steps, worlds, 3) here) exactly as the single env relabels the same goals as one flat batch; the
+    achieved goal itself as the desired goal scores the most a step can (distance 0: reached, no cost)."""
     envs = gym.make_vec("SoftGrip/PickPlace-v0", num_envs=N_WORLDS, vectorization_mode="vector_entry_point")
     u = envs.unwrapped
     assert isinstance(u, PickPlaceVectorEnv)

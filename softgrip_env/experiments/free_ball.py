@@ -40,12 +40,12 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from softgrip_env import paths, units
 from softgrip_env.calibration.data import file_sha256
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
+from softgrip_env.experiments.scheduled_run import run_schedule
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures
@@ -151,38 +151,32 @@ def run_free_ball(config: FreeBallConfig, *, progress: bool = True) -> FreeBallR
     n_steps = int(round((config.ramp_s + config.hold_s) / dt))
     every = max(1, int(round(1.0 / (config.sample_hz * dt))))
     renderer = FrameRenderer(model, config.width, config.height) if config.render else None
-    rows: dict[str, list] = {k: [] for k in ("t", "pcmd", "p", "f", "fnet", "fz", "d", "plate", "dmax")}
-    frames: list[np.ndarray] = []
 
-    def sample() -> None:
-        forces, _pen = q.contact_forces_n(data)
-        _avg, mx = q.surface_deformation_m(data)
-        rows["t"].append(data.time - t0)
-        rows["pcmd"].append(config.pressure_at(data.time - t0))
-        rows["p"].append(q.chamber_pressures_pa(data))
-        rows["f"].append(forces)
-        rows["fnet"].append(q.net_contact_forces_n(data.sensordata))
+    def controls(t_s: float) -> None:
+        set_chamber_pressures(model, data, config.pressure_at(t_s), q)
+
+    def extra(rows: dict[str, list]) -> None:
         rows["fz"].append(float(q.net_contact_force_vectors_n(data.sensordata)[:, 2].sum()))
-        rows["d"].append(data.xpos[q.ball_body_id] - seated)
         rows["plate"].append(q.object_plate_force_n(data))
-        rows["dmax"].append(float(mx.max()))
-        if renderer is not None:
-            frames.append(renderer.rgb_tiled(data, config.cameras))
 
-    try:
-        sample()
-        for k in tqdm(range(n_steps), desc="free ball", unit="step", disable=not progress, mininterval=0.5):
-            set_chamber_pressures(model, data, config.pressure_at(k * dt), q)
-            mujoco.mj_step(model, data)
-            if (k + 1) % every == 0:
-                check_stable(model, data)
-                sample()
-    except SimulationUnstable as exc:
-        raise SimulationUnstable(f"free-ball run at {config.pressure_pa / units.KPA:g} kPa: {exc}") from exc
-    finally:
-        if renderer is not None:
-            renderer.close()
-    arr = {k: np.asarray(v) for k, v in rows.items()}
+    arr, frames = run_schedule(
+        model,
+        data,
+        q,
+        n_steps=n_steps,
+        every=every,
+        t0_s=t0,
+        ball_ref_m=seated,
+        controls=controls,
+        pressure_at=config.pressure_at,
+        extra=extra,
+        extra_keys=("fz", "plate"),
+        renderer=renderer,
+        cameras=config.cameras,
+        desc="free ball",
+        what=f"free-ball run at {config.pressure_pa / units.KPA:g} kPa",
+        progress=progress,
+    )
     res = FreeBallResult(
         config=config,
         time_s=arr["t"],

@@ -44,18 +44,16 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
 
 from softgrip_env import units
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
 from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
+from softgrip_env.experiments.scheduled_run import run_schedule
 from softgrip_env.geometry import GripperGeometry
 from softgrip_env.mjcf.builder import build_model, resolve_actuation
 from softgrip_env.mjcf.control import (
     LiftSchedule,
-    SimulationUnstable,
-    check_stable,
     set_chamber_pressures,
     set_mount_lift,
 )
@@ -193,41 +191,33 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
     renderer = None
     if config.render:
         renderer = FrameRenderer(model, config.width, config.height)
-    rows: dict[str, list] = {k: [] for k in ("t", "pcmd", "p", "f", "fnet", "h", "d", "lift", "dmax", "davg")}
-    frames: list[np.ndarray] = []
 
-    def sample() -> None:
-        forces, _pen = q.contact_forces_n(data)
-        avg, mx = q.surface_deformation_m(data)
-        rows["t"].append(data.time)
-        rows["pcmd"].append(config.pressure_at(data.time))
-        rows["p"].append(q.chamber_pressures_pa(data))
-        rows["f"].append(forces)
-        rows["fnet"].append(q.net_contact_forces_n(data.sensordata))
+    def controls(t_s: float) -> None:
+        set_chamber_pressures(model, data, config.pressure_at(t_s), q)
+        set_mount_lift(model, data, config.lift_at(t_s), q)
+
+    def extra(rows: dict[str, list]) -> None:
         rows["h"].append(q.object_height_above_plate_m(data))
-        rows["d"].append(data.xpos[q.ball_body_id] - ball0)
         rows["lift"].append(q.mount_lift_m(data))
-        rows["dmax"].append(float(mx.max()))
-        rows["davg"].append(float(avg.mean()))
-        if renderer is not None:
-            frames.append(renderer.rgb_tiled(data, config.cameras))
 
-    try:
-        sample()
-        for k in tqdm(range(n_steps), desc="lift", unit="step", disable=not progress, mininterval=0.5):
-            t = k * dt
-            set_chamber_pressures(model, data, config.pressure_at(t), q)
-            set_mount_lift(model, data, config.lift_at(t), q)
-            mujoco.mj_step(model, data)
-            if (k + 1) % every == 0:
-                check_stable(model, data)
-                sample()
-    except SimulationUnstable as exc:
-        raise SimulationUnstable(f"lifting run at {config.pressure_pa / units.KPA:g} kPa: {exc}") from exc
-    finally:
-        if renderer is not None:
-            renderer.close()
-    arr = {k: np.asarray(v) for k, v in rows.items()}
+    arr, frames = run_schedule(
+        model,
+        data,
+        q,
+        n_steps=n_steps,
+        every=every,
+        t0_s=0.0,
+        ball_ref_m=ball0,
+        controls=controls,
+        pressure_at=config.pressure_at,
+        extra=extra,
+        extra_keys=("h", "lift"),
+        renderer=renderer,
+        cameras=config.cameras,
+        desc="lift",
+        what=f"lifting run at {config.pressure_pa / units.KPA:g} kPa",
+        progress=progress,
+    )
     res = LiftResult(
         config=config,
         time_s=arr["t"],

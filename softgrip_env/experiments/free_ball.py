@@ -45,13 +45,10 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import file_sha256
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-from softgrip_env.experiments.scheduled_run import run_schedule
+from softgrip_env.experiments.scheduled_run import run_schedule, start_run
 from softgrip_env.geometry import GripperGeometry
-from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.control import SimulationUnstable, check_stable, set_chamber_pressures
 from softgrip_env.mjcf.finger_models import registry
-from softgrip_env.mjcf.queries import GripperQueries
-from softgrip_env.render import FrameRenderer
 
 SEAT_SPEED_TOL_M_S = 1e-6
 """The ball counts as seated on the plate when its speed is below this (m/s)."""
@@ -128,13 +125,7 @@ def run_free_ball(config: FreeBallConfig, *, progress: bool = True) -> FreeBallR
     """Seat the ball, ramp and hold the pressure, and measure (renders frames when ``config.render``)."""
     t_wall = time.perf_counter()
     gripper = GripperGeometry(radial_spacing_m=config.spacing_m)
-    model = build_model(gripper, finger_model=config.finger_model, scene="free_ball", actuation=config.actuation_file)
-    if not config.gravity:
-        model.opt.gravity[:] = 0.0
-    data = mujoco.MjData(model)
-    q = GripperQueries(model)
-    mujoco.mj_forward(model, data)
-    q.set_reference_surface(data)
+    model, data, q = start_run(gripper, "free_ball", config)
     dt = model.opt.timestep
     ball_dof = model.jnt_dofadr[model.body_jntadr[q.ball_body_id]]
     try:
@@ -148,9 +139,6 @@ def run_free_ball(config: FreeBallConfig, *, progress: bool = True) -> FreeBallR
     seated = data.xpos[q.ball_body_id].copy()
     seated_sink = -q.object_height_above_plate_m(data)
     t0 = data.time
-    n_steps = int(round((config.ramp_s + config.hold_s) / dt))
-    every = max(1, int(round(1.0 / (config.sample_hz * dt))))
-    renderer = FrameRenderer(model, config.width, config.height) if config.render else None
 
     def controls(t_s: float) -> None:
         set_chamber_pressures(model, data, config.pressure_at(t_s), q)
@@ -159,24 +147,12 @@ def run_free_ball(config: FreeBallConfig, *, progress: bool = True) -> FreeBallR
         rows["fz"].append(float(q.net_contact_force_vectors_n(data.sensordata)[:, 2].sum()))
         rows["plate"].append(q.object_plate_force_n(data))
 
+    what = f"free-ball run at {config.pressure_pa / units.KPA:g} kPa"
+    duration_s = config.ramp_s + config.hold_s
     arr, frames = run_schedule(
-        model,
-        data,
-        q,
-        n_steps=n_steps,
-        every=every,
-        t0_s=t0,
-        ball_ref_m=seated,
-        controls=controls,
-        pressure_at=config.pressure_at,
-        extra=extra,
-        extra_keys=("fz", "plate"),
-        renderer=renderer,
-        cameras=config.cameras,
-        desc="free ball",
-        what=f"free-ball run at {config.pressure_pa / units.KPA:g} kPa",
-        progress=progress,
-    )
+        model, data, q, config, duration_s=duration_s, t0_s=t0, ball_ref_m=seated, controls=controls,
+        extra=extra, extra_keys=("fz", "plate"), what=what, progress=progress,
+    )  # fmt: skip
     res = FreeBallResult(
         config=config,
         time_s=arr["t"],

@@ -42,24 +42,21 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from softgrip_env import units
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.envs.lifting_ball import SUCCESS_HEIGHT_M, SUCCESS_HOLD_S
 from softgrip_env.experiments.common import check_pressure_pa, max_pressure_pa
-from softgrip_env.experiments.scheduled_run import run_schedule
+from softgrip_env.experiments.scheduled_run import run_schedule, start_run
 from softgrip_env.geometry import GripperGeometry
-from softgrip_env.mjcf.builder import build_model, resolve_actuation
+from softgrip_env.mjcf.builder import resolve_actuation
 from softgrip_env.mjcf.control import (
     LiftSchedule,
     set_chamber_pressures,
     set_mount_lift,
 )
 from softgrip_env.mjcf.finger_models import registry
-from softgrip_env.mjcf.queries import GripperQueries
-from softgrip_env.render import FrameRenderer
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -175,22 +172,8 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
 
     t_wall = time.perf_counter()
     gripper = GripperGeometry(radial_spacing_m=config.spacing_m, ball_density_kg_m3=config.ball_density_kg_m3)
-    model = build_model(
-        gripper, finger_model=config.finger_model, scene="lifting_ball", actuation=config.actuation_file
-    )
-    if not config.gravity:
-        model.opt.gravity[:] = 0.0
-    data = mujoco.MjData(model)
-    q = GripperQueries(model)
-    mujoco.mj_forward(model, data)
-    q.set_reference_surface(data)
+    model, data, q = start_run(gripper, "lifting_ball", config)
     ball0 = data.xpos[q.ball_body_id].copy()
-    dt = model.opt.timestep
-    n_steps = int(round(config.duration_s / dt))
-    every = max(1, int(round(1.0 / (config.sample_hz * dt))))
-    renderer = None
-    if config.render:
-        renderer = FrameRenderer(model, config.width, config.height)
 
     def controls(t_s: float) -> None:
         set_chamber_pressures(model, data, config.pressure_at(t_s), q)
@@ -200,24 +183,11 @@ def run_lift(config: LiftConfig, *, progress: bool = True) -> LiftResult:
         rows["h"].append(q.object_height_above_plate_m(data))
         rows["lift"].append(q.mount_lift_m(data))
 
+    what = f"lifting run at {config.pressure_pa / units.KPA:g} kPa"
     arr, frames = run_schedule(
-        model,
-        data,
-        q,
-        n_steps=n_steps,
-        every=every,
-        t0_s=0.0,
-        ball_ref_m=ball0,
-        controls=controls,
-        pressure_at=config.pressure_at,
-        extra=extra,
-        extra_keys=("h", "lift"),
-        renderer=renderer,
-        cameras=config.cameras,
-        desc="lift",
-        what=f"lifting run at {config.pressure_pa / units.KPA:g} kPa",
-        progress=progress,
-    )
+        model, data, q, config, duration_s=config.duration_s, t0_s=0.0, ball_ref_m=ball0, controls=controls,
+        extra=extra, extra_keys=("h", "lift"), what=what, progress=progress,
+    )  # fmt: skip
     res = LiftResult(
         config=config,
         time_s=arr["t"],

@@ -311,3 +311,27 @@ def test_the_rod_refuses_n_links():
     """n_links sets the chain's links; the rod has its own edge count, so any n_links is an error."""
     with pytest.raises(ValueError, match=r"n_links=.* is invalid for finger_model='rod'"):
         build_model(finger_model="rod", scene="free", n_links=DEFAULT_N_ROD_EDGES)
+
+
+def test_sensor_block_is_the_span_of_consecutive_sensors_and_refuses_gaps_and_missing_names():
+    """``sensor_block`` gives the one slice of sensordata that the named sensors fill in that order,
+    and refuses a list with a gap (a step would read a foreign sensor's values) or a missing name."""
+    from softgrip_env.mjcf.queries import sensor_block
+
+    spec = mujoco.MjSpec()
+    body = spec.worldbody.add_body(name="b")
+    body.add_geom(size=[0.01, 0, 0])
+    body.add_freejoint(name="j")
+    body.add_site(name="s")
+    for name, kind in (("a", mujoco.mjtSensor.mjSENS_CLOCK), ("p", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+                       ("c", mujoco.mjtSensor.mjSENS_CLOCK)):  # fmt: skip
+        sensor = spec.add_sensor(name=name, type=kind)
+        if kind == mujoco.mjtSensor.mjSENS_FRAMEPOS:
+            sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_SITE, "s"
+    model = spec.compile()
+    assert sensor_block(model, ["a", "p", "c"]) == slice(0, 5)  # dims 1 + 3 + 1
+    assert sensor_block(model, ["p", "c"]) == slice(1, 5)
+    with pytest.raises(ValueError, match="not contiguous"):
+        sensor_block(model, ["a", "c"])
+    with pytest.raises(ValueError, match="no sensor \\['nope'\\]"):
+        sensor_block(model, ["a", "nope"])

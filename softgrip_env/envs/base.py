@@ -73,7 +73,7 @@ from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.builder import build_spec, resolve_actuation
 from softgrip_env.mjcf.control import warning_counts
 from softgrip_env.mjcf.finger_models import registry
-from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries
+from softgrip_env.mjcf.queries import DIVERGENCE_WARNINGS, GripperQueries, sensor_block
 from softgrip_env.render import FrameRenderer
 
 RENDER_MODES = ("rgb_array", "depth_array")
@@ -515,22 +515,12 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         if fatal != list(range(fatal[0], fatal[-1] + 1)):  # they are in MuJoCo 4: one view checks them all
             raise RuntimeError(f"MuJoCo's divergence warning codes {fatal} are not contiguous")
         self._fatal_warnings = slice(fatal[0], fatal[-1] + 1)
-        sensors = [
-            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, names.object_normal_sensor(i))
-            for i in range(self.n_fingers)
-        ]
-        adr = int(m.sensor_adr[sensors[0]])
-        if list(m.sensor_adr[sensors]) != [adr + 3 * CONTACT_SLOTS * i for i in range(self.n_fingers)]:
-            raise RuntimeError("the object contact sensors are not contiguous in sensordata")
-        self._force_slice = slice(adr, adr + 3 * CONTACT_SLOTS * self.n_fingers)
         n = self.n_fingers
-        kin = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"obs_bend{i}") for i in range(n)]
-        kin += [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"obs_tip{i}") for i in range(n)]
-        kin.append(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "obs_object"))
-        first = int(m.sensor_adr[kin[0]])
-        if list(m.sensor_adr[kin]) != [first + i for i in range(n)] + [first + n + 3 * i for i in range(n + 1)]:
-            raise RuntimeError("the observation sensors are not contiguous in sensordata")
-        self._kinematics_slice = slice(first, first + 4 * n + 3)
+        self._force_slice = sensor_block(m, [names.object_normal_sensor(i) for i in range(n)])
+        kinematic = [f"obs_bend{i}" for i in range(n)] + [f"obs_tip{i}" for i in range(n)] + ["obs_object"]
+        self._kinematics_slice = sensor_block(m, kinematic)
+        if self._kinematics_slice.stop - self._kinematics_slice.start != 4 * n + 3:  # a bend, a tip, the object
+            raise RuntimeError(f"the observation sensors span {self._kinematics_slice}: expected {4 * n + 3} values")
 
     def _observation_terms(self) -> tuple[ObservationTerm, ...]:
         """This task's observation parts, in order (:data:`OBSERVATION_TERMS`)."""

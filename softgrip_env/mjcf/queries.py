@@ -9,6 +9,7 @@ finger surface points once; each query is a few numpy operations on ``MjData``.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict
 
 import mujoco
@@ -49,6 +50,23 @@ def sensor_adr(model: mujoco.MjModel, name: str) -> int:
     """``sensordata`` address of sensor ``name`` in ``model``, or -1 if it has none."""
     sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
     return int(model.sensor_adr[sid]) if sid >= 0 else -1
+
+
+def sensor_block(model: mujoco.MjModel, sensor_names: Sequence[str]) -> slice:
+    """The slice of ``sensordata`` that holds the named sensors, which must lie one after another in
+    that order (as sensors added one after another do), so a step reads them as one view.
+
+    Raises:
+        ValueError: a sensor is missing, or they are not contiguous in that order.
+    """
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name) for name in sensor_names]
+    missing = [name for name, i in zip(sensor_names, ids, strict=True) if i < 0]
+    if missing or not ids:
+        raise ValueError(f"sensor_names={list(sensor_names)!r}: the model has no sensor {missing}")
+    adr, dim = [int(model.sensor_adr[i]) for i in ids], [int(model.sensor_dim[i]) for i in ids]
+    if any(adr[k + 1] != adr[k] + dim[k] for k in range(len(ids) - 1)):
+        raise ValueError(f"sensor_names={list(sensor_names)!r} are not contiguous in sensordata (addresses {adr})")
+    return slice(adr[0], adr[-1] + dim[-1])
 
 
 def config_to_json(gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int) -> str:

@@ -106,6 +106,62 @@ ROD_CAP_MESH = "rod_tipcap"
 """Mesh asset of the rod finger's rigid tip cap (its ribbed slice), shared by the fingers."""
 
 
+def flex_solid(i: int) -> str:
+    """Name of finger ``i``'s volumetric flexcomp in the flex model."""
+    return f"finger{i}_flex"
+
+
+def flex_base_body(i: int) -> str:
+    """Body of flex finger ``i`` that holds the flexcomp and its pinned root nodes (fixed to the finger frame)."""
+    return f"finger{i}_flexbase"
+
+
+def flex_node_body(i: int, ix: int, iy: int, iz: int) -> str:
+    """Body of interpolation node ``(ix, iy, iz)`` of flex finger ``i`` (flexcomp names them
+    ``<flex>_<ix>_<iy>_<iz>``)."""
+    return f"{flex_solid(i)}_{ix}_{iy}_{iz}"
+
+
+def flex_node_joint(i: int, ix: int, iy: int, iz: int, axis: str) -> str:
+    """Slide joint of node ``(ix, iy, iz)`` of flex finger ``i`` along ``axis`` (``"x"``, ``"y"`` or ``"z"``)."""
+    return f"{flex_node_body(i, ix, iy, iz)}_{axis}"
+
+
+def flex_cap_body(i: int) -> str:
+    """Rigid distal cap of flex finger ``i``, which carries the flex's tip-end nodes."""
+    return f"finger{i}_flexcap"
+
+
+def flex_cap_joint(i: int, kind: str) -> str:
+    """Joint ``kind`` of flex finger ``i``'s cap: slides ``"x"``, ``"y"``, ``"z"``, hinges ``"rx"``, ``"rz"``
+    (the bend hinge about -y is :func:`hinge` ``(i, 0)``)."""
+    return f"{flex_cap_body(i)}_{kind}"
+
+
+def flex_cap_visual(i: int) -> str:
+    """Visual geom (the distal cap's ribbed mesh) of flex finger ``i``."""
+    return f"finger{i}_flexcap_visual"
+
+
+def flex_strap_tendon(i: int) -> str:
+    """Spatial tendon along the inner face of flex finger ``i`` (the strain-limiting layer)."""
+    return f"finger{i}_strap"
+
+
+def flex_strap_site(i: int, k: int) -> str:
+    """Site ``k`` (root first) of flex finger ``i``'s strap tendon."""
+    return f"finger{i}_strap{k}"
+
+
+def flex_strap_equality(i: int) -> str:
+    """Equality holding flex finger ``i``'s strap at its rest length."""
+    return f"finger{i}_strap_length"
+
+
+FLEX_CAP_MESH = "flex_tipcap"
+"""Mesh asset of the flex finger's rigid distal cap (its ribbed slice), shared by the fingers."""
+
+
 def pad_geom(i: int) -> str:
     """Collision geom of finger ``i``'s fingertip pad."""
     return f"finger{i}_pad"

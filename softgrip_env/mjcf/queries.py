@@ -113,11 +113,18 @@ class GripperQueries:
                     self.geom_finger[g] = finger_bodies.index(b)
                     break
                 b = model.body_parentid[b]
+        # a flex belongs to the finger whose body is an ancestor of its first vertex's body (its
+        # first node's for an interpolated flex, whose vertices have no body of their own)
         self.flex_finger = np.full(model.nflex, -1, dtype=int)
-        for i in range(nf):
-            f = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, names.rod_flex(i))
-            if f >= 0:
-                self.flex_finger[f] = i
+        for f in range(model.nflex):
+            b = model.flex_vertbodyid[model.flex_vertadr[f]]
+            if b < 0:
+                b = model.flex_nodebodyid[model.flex_nodeadr[f]]
+            while b > 0:
+                if b in finger_bodies:
+                    self.flex_finger[f] = finger_bodies.index(b)
+                    break
+                b = model.body_parentid[b]
         self.finger_body_ids = np.array(finger_bodies)
         # the builder's sensors (scenes with an object): per finger, net contact force on the object
         # (count, fx, fy, fz; world frame) and the closest-contact distance (count, dist)

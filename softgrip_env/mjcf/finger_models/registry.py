@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 _MODULES: dict[str, str] = {
     "chain": "softgrip_env.mjcf.finger_models.chain",
     "rod": "softgrip_env.mjcf.finger_models.rod",
+    "flex": "softgrip_env.mjcf.finger_models.flex",
 }
 """Model name -> module defining ``MODEL``. The first entry is the default model."""
 

@@ -1,0 +1,403 @@
+"""The ``flex`` finger model: a volumetric (3D) flexcomp soft finger with a rigid distal cap.
+
+Body
+----
+The finger's bending part, from the root (``s = 0``) to the start of its solid distal cap
+(``s = distal_cap_start_m``), is one 3D ``flexcomp`` box of the finger's outer section
+(``height_m`` x ``width_m``), with quadratic interpolated dofs on a lattice of
+:data:`CELL_COUNT` cells (``2 c + 1`` nodes per axis). Its root node layer is pinned to the finger
+frame; its tip-end node layer is carried by a rigid cap body, the finger's solid distal cap,
+which has a full rigid-body motion (three slides, the bend hinge about -y, hinges about x and
+z). The cap carries the distal cap's ribbed mesh, a collision box over the section like the
+chain's last link, and the tip site on the tip material point, so they follow the tip's
+rotation. The flex itself is the contact surface of the bending part.
+
+Strain-limiting layer
+---------------------
+A PneuNet's strain-limiting base does not stretch. A spatial tendon through sites on the inner
+face's centre-line nodes (from the root to the cap) is held at its rest length by a stiff tendon
+equality (``solref`` :data:`STRAP_SOLREF`, ``solimp`` :data:`STRAP_SOLIMP`; measured: the strap
+stays within 0.02 mm of its length at full bend), so the finger bends about its inner face, as
+the real one bends about its base.
+
+Pressure: the equivalent load
+-----------------------------
+The chamber pressure ``p`` acts on every chamber's end walls, area ``A``, at the chamber's height
+``e`` above the strain-limiting layer. Cut the finger at any section: the pressure on the walls
+distal of the cut gives an axial force ``p A`` at height ``e``, and about the inner face a moment
+``M = p A e``, the same at every section and carried with the section as it turns (a follower
+load). A cantilever whose every section carries the same moment ``M`` is exactly a cantilever
+loaded by a couple ``M`` on its free end. A couple about the finger's -y axis stays about -y
+while the tip turns in the bending plane, so the follower couple is a torque about the cap's bend
+hinge (its reaction is on the finger frame, the mount). The model applies it through a fixed
+tendon on that hinge (gain 1: its length is the tip's bend angle, rad) with the affine pressure
+actuator of the other models, ``M = (g0 + g1 theta) p``; ``g0`` plays ``A e`` and ``g1`` the
+growth of the moment with the bend that the FEM sweeps show. The axial part ``p A`` is left
+out: with the strap holding the inner face it only lengthens the finger by ``p A / (E A_s)``
+(about 0.1 mm at 60 kPa for the fitted modulus), which the fit's tip ``dz`` residual absorbs.
+
+Elasticity from the material
+----------------------------
+The reference is the silicone's small-strain Young's modulus from its Yeoh law
+(:attr:`softgrip_env.materials.Yeoh.initial_youngs_modulus_pa`, ``E0 = 2 mu0 (1 + nu0)``,
+``mu0 = 2 C10``). A solid box of the finger's section made of it would be far stiffer than the
+hollow, ribbed finger, so the flex's modulus is the material's times a stiffness scale: the
+fitted quantity, kept in ``ActuationParams.bending_stiffness_n_m2`` like the other models. With
+the inner face held, the box bends about that face, so its flexural rigidity is
+``EI = E W H^3 / 3`` and ``E = 3 EI / (W H^3)`` (:func:`youngs_modulus_pa`;
+:func:`youngs_modulus_scale` is ``E / E0``; measured: the free flex bends to 0.99 of this
+beam value). The Poisson ratio is :data:`FLEX_POISSON_RATIO`, not the material's 0.49: MuJoCo's
+St Venant-Kirchhoff flex locks volumetrically towards 0.5 (its docs keep 3D flexes at or below
+0.45), and measured here 0.45 makes the free bend 8 % stiffer than 0.3 and slows the step by
+half, while a beam's bending depends on ``E`` alone. ``neutral_axis_depth_m`` is not used: the
+strap sits on the inner face. Elastic damping is stiffness-proportional at ``damping_ratio`` of
+the first bending mode.
+
+Resolution: the speed/accuracy trade-off
+----------------------------------------
+Measured on a single finger under a tip couple (1 s at a 10 ms step, no strap, ``nu = 0.3``),
+as a fraction of the Euler-Bernoulli bend: trilinear 1 x 1 x 6 cells 0.82 (shear locking, about
+4x the speed of quadratic), quadratic 1 x 1 x 2 cells 0.96, quadratic 1 x 1 x 3 cells 0.97. The
+gain is fitted, so the last few per cent matter less than the contact surface: MuJoCo's
+guidance keeps the dof spacing under contact at or below half the contact radius (the ball's
+25 mm), which 3 cells along the 56 mm bending part meet (9.3 mm between nodes) and 2 do not.
+Hence quadratic 1 x 1 x 3 (63 nodes, 45 free: 135 dofs plus the cap's 6 per finger). The
+vertex grid (collision and render mesh) is the node lattice. ``scripts/bench_sim.py`` reports its
+speed beside the chain and the rod.
+
+The flex's Young's modulus is compiled into its cell stiffness: a new stiffness needs a new build
+(``stiffness_in_compiled_model = False``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import lru_cache
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from softgrip_env.geometry.finger import FingerGeometry, ribbed_mesh
+from softgrip_env.geometry.gripper import GripperGeometry
+from softgrip_env.materials import KE_575_U
+from softgrip_env.mjcf import names
+from softgrip_env.mjcf.finger_models.base import FingerModel, RestPosition, Segment
+from softgrip_env.mjcf.fingers import (
+    FINGER_CONAFFINITY,
+    FINGER_CONTYPE,
+    SILICONE_DENSITY_KG_M3,
+    add_pressure_actuator,
+    collision_geom_attrs,
+)
+
+if TYPE_CHECKING:  # annotations only: ActuationParams checks model names against the registry
+    from softgrip_env.mjcf.actuation import ActuationParams
+
+CELL_COUNT = (1, 1, 3)
+"""Interpolation cells across the height (x), the width (y) and along the bending part (z)
+(module docstring: resolution)."""
+ORDER = 2
+"""Interpolation order of the flex dofs: quadratic (trilinear locks in bending)."""
+NODES = tuple(ORDER * c + 1 for c in CELL_COUNT)
+"""Interpolation nodes per axis (x, y, z)."""
+
+FLEX_POISSON_RATIO = 0.3
+"""Poisson ratio of the flex (dimensionless; module docstring: why not the material's 0.49)."""
+
+STRAP_SOLREF = (0.002, 1.0)
+"""``solref`` of the strap's length equality (s, dimensionless): at 0.02 s the strap shortened by
+0.6 mm under a full bend and the finger bent 2.7x the inner-face beam value; at 0.002 s it holds
+to 0.02 mm. The discrete integrator does not clamp equality time constants to the step."""
+STRAP_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+"""``solimp`` of the strap's length equality (dimensionless, dimensionless, m, ...)."""
+
+FLEX_RADIUS_M = 0.0005
+"""Collision radius of the flex's elements (m): a thin skin, so contact starts at the outer surface."""
+
+N_SEGMENTS = NODES[2]
+"""Surface segments per finger: one per node interval along the bending part, plus the cap."""
+
+
+def material_youngs_modulus_pa() -> float:
+    """The silicone's small-strain Young's modulus (Pa), from its Yeoh law (module docstring)."""
+    return float(KE_575_U.initial_youngs_modulus_pa)
+
+
+def youngs_modulus_pa(params: ActuationParams, finger: FingerGeometry) -> float:
+    """The flex's Young's modulus (Pa) for ``params.bending_stiffness_n_m2``: ``3 EI / (W H^3)``,
+    the box bending about its held inner face."""
+    return 3.0 * params.bending_stiffness_n_m2 / (finger.width_m * finger.height_m**3)
+
+
+def youngs_modulus_scale(params: ActuationParams, finger: FingerGeometry) -> float:
+    """The flex's Young's modulus as a fraction of the silicone's (dimensionless)."""
+    return youngs_modulus_pa(params, finger) / material_youngs_modulus_pa()
+
+
+def bending_length_m(finger: FingerGeometry) -> float:
+    """Length of the flex part (m): the finger up to its solid distal cap."""
+    return float(finger.distal_cap_start_m)
+
+
+@lru_cache(maxsize=16)
+def _cap_slice(finger: FingerGeometry) -> tuple:
+    """The distal cap's ribbed slice (finger frame): vertices, faces, mass, centre of mass, inertia;
+    and the mass of the bending part's ribbed mesh (kg)."""
+    lc = bending_length_m(finger)
+    cap = ribbed_mesh(finger, s_range_m=(lc, finger.length_m))
+    cap.density = SILICONE_DENSITY_KG_M3
+    body = ribbed_mesh(finger, s_range_m=(0.0, lc))
+    body.density = SILICONE_DENSITY_KG_M3
+    return (
+        cap.vertices.copy(),
+        cap.faces.copy(),
+        float(cap.mass),
+        cap.center_mass.copy(),
+        cap.moment_inertia.copy(),
+        float(body.mass),
+    )
+
+
+def _local(name: str, i: int) -> str:
+    """``name`` without finger ``i``'s prefix: its name in the throwaway flex spec, which gets the
+    prefix back when it is attached."""
+    prefix = names.finger_prefix(i)
+    if not name.startswith(prefix):
+        raise ValueError(f"element name {name!r} does not start with finger {i}'s prefix {prefix!r}")
+    return name[len(prefix) :]
+
+
+def _node_rest_m(finger: FingerGeometry, ix: int, iy: int, iz: int) -> np.ndarray:
+    """Rest position of node ``(ix, iy, iz)`` in the finger frame (m): x from -H (ix = 0) to the
+    inner face, y across the width, z from the cap (iz = 0) to the root."""
+    lc = bending_length_m(finger)
+    return np.array(
+        [
+            -finger.height_m + ix * finger.height_m / (NODES[0] - 1),
+            -finger.width_m / 2 + iy * finger.width_m / (NODES[1] - 1),
+            -lc + iz * lc / (NODES[2] - 1),
+        ]
+    )
+
+
+def _strap_nodes() -> list[tuple[int, int, int]]:
+    """The free nodes on the inner face's centre line, root first."""
+    ix, iy = NODES[0] - 1, (NODES[1] - 1) // 2
+    return [(ix, iy, iz) for iz in range(NODES[2] - 2, 0, -1)]
+
+
+def _flex_child_spec(
+    i: int, finger: FingerGeometry, mass_kg: float, young_pa: float, damping_s: float, params: ActuationParams
+) -> mujoco.MjSpec:
+    """A throwaway spec holding one flexcomp box, root layer pinned (MjSpec has no flexcomp element)."""
+    h, w, lc = finger.height_m, finger.width_m, bending_length_m(finger)
+    nx, ny, nz = NODES
+    spacing = (h / (nx - 1), w / (ny - 1), lc / (nz - 1))
+    fr = params.friction
+    solref = " ".join(f"{v:.9g}" for v in params.solref)
+    solimp = " ".join(f"{v:.9g}" for v in params.solimp)
+    base, flex = _local(names.flex_base_body(i), i), _local(names.flex_solid(i), i)
+    cells = " ".join(str(c) for c in CELL_COUNT)
+    xml = f"""<mujoco><worldbody><body name="{base}">
+  <flexcomp name="{flex}" type="grid" dim="3" dof="quadratic" cellcount="{cells}" count="{nx} {ny} {nz}"
+            spacing="{spacing[0]:.9g} {spacing[1]:.9g} {spacing[2]:.9g}" pos="{-h / 2:.9g} 0 {-lc / 2:.9g}"
+            mass="{mass_kg:.9g}" radius="{FLEX_RADIUS_M:.9g}" rgba="0.93 0.93 0.88 1">
+    <elasticity young="{young_pa:.9g}" poisson="{FLEX_POISSON_RATIO:.9g}" damping="{damping_s:.9g}"/>
+    <contact selfcollide="none" contype="{FINGER_CONTYPE}" conaffinity="{FINGER_CONAFFINITY}" condim="4"
+             friction="{fr:.9g} 0.005 0.0001" solref="{solref}" solimp="{solimp}" priority="1"/>
+    <pin gridrange="0 0 {nz - 1} {nx - 1} {ny - 1} {nz - 1}"/>
+  </flexcomp>
+</body></worldbody></mujoco>"""
+    return mujoco.MjSpec.from_string(xml)
+
+
+def add_flex_finger(
+    spec: mujoco.MjSpec,
+    finger_body: mujoco.MjsBody,
+    i: int,
+    gripper: GripperGeometry,
+    params: ActuationParams,
+) -> None:
+    """Add finger ``i`` as a 3D flex box with a rigid distal cap under ``finger_body`` (module docstring)."""
+    g = gripper.finger
+    lc = bending_length_m(g)
+    cap_verts, cap_faces, cap_mass, cap_com, cap_inertia, flex_mass = _cap_slice(g)
+    del cap_verts, cap_faces  # the mesh asset is added once, by add_assets
+    young = youngs_modulus_pa(params, g)
+    omega1 = math.sqrt(20.0 * params.bending_stiffness_n_m2 / ((flex_mass + cap_mass) * g.length_m**3))
+    damping_s = 2.0 * params.damping_ratio / omega1  # stiffness-proportional damping of mode 1
+    nx, ny, nz = NODES
+    # flexcomp spreads the mass over all nodes, pinned ones included; the free nodes and the
+    # tip-end layer (on the cap) carry the bending part's mass
+    n_nodes = nx * ny * nz
+    child = _flex_child_spec(i, g, flex_mass * n_nodes / (n_nodes - nx * ny), young, damping_s, params)
+    base = child.body(_local(names.flex_base_body(i), i))
+    # the cap: its frame on the inner face's centre line where the bending part ends
+    origin = np.array([0.0, 0.0, -lc])
+    cap = base.add_body(name=_local(names.flex_cap_body(i), i), pos=origin)
+    cap.explicitinertial = True
+    cap.mass = cap_mass
+    cap.ipos = cap_com - origin
+    cap.fullinertia = [
+        cap_inertia[0, 0],
+        cap_inertia[1, 1],
+        cap_inertia[2, 2],
+        cap_inertia[0, 1],
+        cap_inertia[0, 2],
+        cap_inertia[1, 2],
+    ]
+    slide = mujoco.mjtJoint.mjJNT_SLIDE
+    hinge = mujoco.mjtJoint.mjJNT_HINGE
+    for axis_name, axis in (("x", [1, 0, 0]), ("y", [0, 1, 0]), ("z", [0, 0, 1])):
+        cap.add_joint(name=_local(names.flex_cap_joint(i, axis_name), i), type=slide, axis=axis)
+    # the bend hinge first among the rotations, so its angle is the tip's rotation about -y
+    cap.add_joint(name=_local(names.hinge(i, 0), i), type=hinge, axis=[0, -1, 0], armature=1e-7)
+    cap.add_joint(name=_local(names.flex_cap_joint(i, "rx"), i), type=hinge, axis=[1, 0, 0], armature=1e-7)
+    cap.add_joint(name=_local(names.flex_cap_joint(i, "rz"), i), type=hinge, axis=[0, 0, 1], armature=1e-7)
+    cap.add_site(
+        name=_local(names.tip_site(i), i), pos=g.tip_point_m - origin, size=[0.0015, 0, 0], rgba=[0.1, 0.8, 0.1, 1]
+    )
+    # move the tip-end node layer (iz = 0) onto the cap and drop its node bodies
+    flex = child.flexes[0]
+    nodebody = list(flex.nodebody)
+    node = np.array(flex.node, dtype=float).reshape(-1, 3)
+    dropped = []
+    k = 0
+    for ix in range(nx):
+        for iy in range(ny):
+            for iz in range(nz):  # flexcomp's node order: z fastest, then y, then x
+                if iz == 0:
+                    dropped.append(nodebody[k])
+                    nodebody[k] = cap.name
+                    node[k] = _node_rest_m(g, ix, iy, iz) - origin
+                elif iz < nz - 1:
+                    body = child.body(_local(names.flex_node_body(i, ix, iy, iz), i))
+                    for joint, axis_name in zip(body.joints, "xyz", strict=True):
+                        joint.name = _local(names.flex_node_joint(i, ix, iy, iz, axis_name), i)
+                k += 1
+    flex.nodebody = nodebody
+    flex.node = node.ravel().tolist()
+    for body_name in dropped:  # only after the flex no longer names them: deleting a body deletes its flex
+        child.delete(child.body(body_name))
+    # strap sites: root on the base, the inner face's centre-line nodes, the cap's origin
+    strap = [_local(names.flex_strap_site(i, 0), i)]
+    base.add_site(name=strap[0], pos=[0.0, 0.0, 0.0], size=[0.0008, 0, 0], group=4)
+    for k, (ix, iy, iz) in enumerate(_strap_nodes(), start=1):
+        strap.append(_local(names.flex_strap_site(i, k), i))
+        child.body(_local(names.flex_node_body(i, ix, iy, iz), i)).add_site(
+            name=strap[-1], size=[0.0008, 0, 0], group=4
+        )
+    strap.append(_local(names.flex_strap_site(i, len(strap)), i))
+    cap.add_site(name=strap[-1], pos=[0.0, 0.0, 0.0], size=[0.0008, 0, 0], group=4)
+    prefix = names.finger_prefix(i)
+    frame = finger_body.add_frame()
+    frame.attach_body(base, prefix, "")
+    cap_body = spec.body(names.flex_cap_body(i))
+    # the cap's collision box spans the section like the chain's last link
+    s_len = float(g.tip_end_s_m(0.0)) - lc
+    cap_body.add_geom(
+        name=names.link_geom(i, N_SEGMENTS - 1),
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[g.height_m / 2, g.width_m / 2, s_len / 2],
+        pos=[-g.height_m / 2, 0, -s_len / 2],
+        **collision_geom_attrs(params),
+    )
+    cap_body.add_geom(
+        name=names.flex_cap_visual(i),
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=names.FLEX_CAP_MESH,
+        pos=-origin,
+        contype=0,
+        conaffinity=0,
+        group=1,
+        density=0,
+        material="silicone",
+    )
+    tendon = spec.add_tendon(name=names.flex_strap_tendon(i))
+    for site in strap:
+        tendon.wrap_site(prefix + site)
+    eq = spec.add_equality(name=names.flex_strap_equality(i), type=mujoco.mjtEq.mjEQ_TENDON)
+    eq.name1 = names.flex_strap_tendon(i)
+    eq.solref = list(STRAP_SOLREF)
+    eq.solimp = list(STRAP_SOLIMP)
+    bend = spec.add_tendon(name=names.bend_tendon(i))
+    bend.wrap_joint(names.hinge(i, 0), 1.0)
+    add_pressure_actuator(spec, i, params)
+
+
+class FlexFinger(FingerModel):
+    """3D flex box with a rigid distal cap (module docstring)."""
+
+    name = "flex"
+    summary = "3D volumetric flex (quadratic)"
+    default_timestep_s = 0.010
+    """Stable in every scene under step loads of 0 to 60 kPa (tests/test_finger_models.py); it
+    divides the Gymnasium tasks' 20 ms control period."""
+    solver_tolerance = 1e-6
+    default_fitted_file = None
+    stiffness_in_compiled_model = False
+    fit_fields = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3")
+    """The strap sits on the inner face, so ``neutral_axis_depth_m`` is not a parameter of this model."""
+
+    def n_segments(self, n_links: int | None, finger: FingerGeometry) -> int:
+        if n_links is not None:
+            raise ValueError(
+                f"n_links={n_links!r} is invalid for finger_model={self.name!r}: valid value is None (n_links sets "
+                f"the chain's links; the flex has a fixed lattice of {CELL_COUNT} cells)"
+            )
+        return N_SEGMENTS
+
+    def add_assets(self, spec: mujoco.MjSpec, finger: FingerGeometry, n_segments: int) -> None:
+        verts, faces, *_rest = _cap_slice(finger)
+        spec.add_mesh(name=names.FLEX_CAP_MESH, uservert=verts.ravel().tolist(), userface=faces.ravel().tolist())
+
+    def add_finger(
+        self,
+        spec: mujoco.MjSpec,
+        finger_body: mujoco.MjsBody,
+        i: int,
+        gripper: GripperGeometry,
+        params: ActuationParams,
+        n_segments: int,
+    ) -> None:
+        add_flex_finger(spec, finger_body, i, gripper, params)
+
+    def tip_body(self, spec: mujoco.MjSpec, i: int) -> mujoco.MjsBody | None:
+        return spec.body(names.flex_cap_body(i))
+
+    def surface_segments(
+        self,
+        model: mujoco.MjModel,
+        i: int,
+        finger: FingerGeometry,
+        n_segments: int,
+        samples: Sequence[np.ndarray],
+        rest_position: RestPosition,
+    ) -> list[Segment]:
+        # The bending part's points turn with the inner face's centre line: node interval k
+        # (root first) carries the points between its two nodes' planes, in the frame of the
+        # edge between those nodes (the root end on the base, the tip end on the cap); the
+        # cap carries the rest. Exact at rest; under load it leaves out the section's own
+        # deformation, as the rod does.
+        bid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+        points = np.concatenate(list(samples))
+        s = -points[:, 2]
+        lc = bending_length_m(finger)
+        ends = [bid(names.flex_base_body(i))] + [bid(names.flex_node_body(i, *n)) for n in _strap_nodes()]
+        ends.append(bid(names.flex_cap_body(i)))
+        dz = lc / (NODES[2] - 1)
+        segments = []
+        for k in range(NODES[2] - 1):
+            lo, hi = k * dz, (k + 1) * dz
+            mask = (s >= lo) & (s < hi) if k > 0 else s < hi
+            a_rest = np.array([0.0, 0.0, -lo])
+            off = a_rest if k == 0 else np.zeros(3)
+            segments.append(Segment("edge", ends[k], ends[k + 1], points[mask] - a_rest, off))
+        cap = ends[-1]
+        segments.append(Segment("body", cap, -1, points[s >= lc] - rest_position(cap, i)))
+        return segments
+
+
+MODEL = FlexFinger()

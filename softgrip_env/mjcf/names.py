@@ -143,21 +143,6 @@ def flex_cap_visual(i: int) -> str:
     return f"finger{i}_flexcap_visual"
 
 
-def flex_strap_tendon(i: int) -> str:
-    """Spatial tendon along the inner face of flex finger ``i`` (the strain-limiting layer)."""
-    return f"finger{i}_strap"
-
-
-def flex_strap_site(i: int, k: int) -> str:
-    """Site ``k`` (root first) of flex finger ``i``'s strap tendon."""
-    return f"finger{i}_strap{k}"
-
-
-def flex_strap_equality(i: int) -> str:
-    """Equality holding flex finger ``i``'s strap at its rest length."""
-    return f"finger{i}_strap_length"
-
-
 FLEX_CAP_MESH = "flex_tipcap"
 """Mesh asset of the flex finger's rigid distal cap (its ribbed slice), shared by the fingers."""
 

@@ -12,13 +12,17 @@ z). The cap carries the distal cap's ribbed mesh, a collision box over the secti
 chain's last link, and the tip site on the tip material point, so they follow the tip's
 rotation. The flex itself is the contact surface of the bending part.
 
-Strain-limiting layer
----------------------
-A PneuNet's strain-limiting base does not stretch. A spatial tendon through sites on the inner
-face's centre-line nodes (from the root to the cap) is held at its rest length by a stiff tendon
-equality (``solref`` :data:`STRAP_SOLREF`, ``solimp`` :data:`STRAP_SOLIMP`; measured: the strap
-stays within 0.02 mm of its length at full bend), so the finger bends about its inner face, as
-the real one bends about its base.
+Strain-limiting layer: not modelled
+-----------------------------------
+A PneuNet bends about its inextensible base. Holding the inner face's centre line at its rest
+length (a spatial tendon through sites on its nodes, with a stiff tendon equality) made the free
+finger bend about that face as designed (0.99 of the beam value ``E W H^3 / 3``), but the strap
+then carries the compression that balances the block's tension, and a compressed tendon through
+light nodes buckles: under seeded random 0-60 kPa pressure steps the finger diverged within 1 s
+at a 10 ms and at a 5 ms step, with the equality's time constant at 0.002 s or at 0.02 s. So
+the box bends about its centroid, like a homogeneous beam: the fitted stiffness and moment gain
+absorb the difference in the tip angle, and the tip's axial motion differs from a strain-limited
+finger's by about ``theta H / 2`` (measured in the fit's ``dz`` residuals).
 
 Pressure: the equivalent load
 -----------------------------
@@ -33,8 +37,7 @@ hinge (its reaction is on the finger frame, the mount). The model applies it thr
 tendon on that hinge (gain 1: its length is the tip's bend angle, rad) with the affine pressure
 actuator of the other models, ``M = (g0 + g1 theta) p``; ``g0`` plays ``A e`` and ``g1`` the
 growth of the moment with the bend that the FEM sweeps show. The axial part ``p A`` is left
-out: with the strap holding the inner face it only lengthens the finger by ``p A / (E A_s)``
-(about 0.1 mm at 60 kPa for the fitted modulus), which the fit's tip ``dz`` residual absorbs.
+out (it would lengthen the finger by ``p A / (E A_s)``; the fit's tip ``dz`` residual carries it).
 
 Elasticity from the material
 ----------------------------
@@ -42,20 +45,21 @@ The reference is the silicone's small-strain Young's modulus from its Yeoh law
 (:attr:`softgrip_env.materials.Yeoh.initial_youngs_modulus_pa`, ``E0 = 2 mu0 (1 + nu0)``,
 ``mu0 = 2 C10``). A solid box of the finger's section made of it would be far stiffer than the
 hollow, ribbed finger, so the flex's modulus is the material's times a stiffness scale: the
-fitted quantity, kept in ``ActuationParams.bending_stiffness_n_m2`` like the other models. With
-the inner face held, the box bends about that face, so its flexural rigidity is
-``EI = E W H^3 / 3`` and ``E = 3 EI / (W H^3)`` (:func:`youngs_modulus_pa`;
-:func:`youngs_modulus_scale` is ``E / E0``; measured: the free flex bends to 0.99 of this
-beam value). The Poisson ratio is :data:`FLEX_POISSON_RATIO`, not the material's 0.49: MuJoCo's
-St Venant-Kirchhoff flex locks volumetrically towards 0.5 (its docs keep 3D flexes at or below
-0.45), and measured here 0.45 makes the free bend 8 % stiffer than 0.3 and slows the step by
-half, while a beam's bending depends on ``E`` alone. ``neutral_axis_depth_m`` is not used: the
-strap sits on the inner face. Elastic damping is stiffness-proportional at ``damping_ratio`` of
-the first bending mode.
+fitted quantity, kept in ``ActuationParams.bending_stiffness_n_m2`` like the other models. The
+box bends about its centroid, so its flexural rigidity is ``EI = E W H^3 / 12`` and
+``E = 12 EI / (W H^3)`` (:func:`youngs_modulus_pa`; :func:`youngs_modulus_scale` is ``E / E0``;
+measured: the free flex bends to 0.97 of this beam value, the resolution below). The Poisson
+ratio is :data:`FLEX_POISSON_RATIO`, not the material's 0.49: MuJoCo's St Venant-Kirchhoff flex
+locks volumetrically towards 0.5 (its docs keep 3D flexes at or below 0.45), and measured here
+0.45 makes the free bend 8 % stiffer than 0.3 and slows the step by half, while a beam's bending
+depends on ``E`` alone. ``neutral_axis_depth_m`` is not used. Elastic damping is
+stiffness-proportional at ``damping_ratio`` of the first bending mode. The root node layer's
+share of the flexcomp's mass sits on the base, fixed to the mount (flexcomp gives every node the
+same mass, pinned ones included); the free nodes carry the bending part's ribbed mass.
 
 Resolution: the speed/accuracy trade-off
 ----------------------------------------
-Measured on a single finger under a tip couple (1 s at a 10 ms step, no strap, ``nu = 0.3``),
+Measured on a single finger under a tip couple (1 s at a 10 ms step, ``nu = 0.3``),
 as a fraction of the Euler-Bernoulli bend: trilinear 1 x 1 x 6 cells 0.82 (shear locking, about
 4x the speed of quadratic), quadratic 1 x 1 x 2 cells 0.96, quadratic 1 x 1 x 3 cells 0.97. The
 gain is fitted, so the last few per cent matter less than the contact surface: MuJoCo's
@@ -106,13 +110,6 @@ NODES = tuple(ORDER * c + 1 for c in CELL_COUNT)
 FLEX_POISSON_RATIO = 0.3
 """Poisson ratio of the flex (dimensionless; module docstring: why not the material's 0.49)."""
 
-STRAP_SOLREF = (0.002, 1.0)
-"""``solref`` of the strap's length equality (s, dimensionless): at 0.02 s the strap shortened by
-0.6 mm under a full bend and the finger bent 2.7x the inner-face beam value; at 0.002 s it holds
-to 0.02 mm. The discrete integrator does not clamp equality time constants to the step."""
-STRAP_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
-"""``solimp`` of the strap's length equality (dimensionless, dimensionless, m, ...)."""
-
 FLEX_RADIUS_M = 0.0005
 """Collision radius of the flex's elements (m): a thin skin, so contact starts at the outer surface."""
 
@@ -126,9 +123,9 @@ def material_youngs_modulus_pa() -> float:
 
 
 def youngs_modulus_pa(params: ActuationParams, finger: FingerGeometry) -> float:
-    """The flex's Young's modulus (Pa) for ``params.bending_stiffness_n_m2``: ``3 EI / (W H^3)``,
-    the box bending about its held inner face."""
-    return 3.0 * params.bending_stiffness_n_m2 / (finger.width_m * finger.height_m**3)
+    """The flex's Young's modulus (Pa) for ``params.bending_stiffness_n_m2``: ``12 EI / (W H^3)``,
+    the box bending about its centroid."""
+    return 12.0 * params.bending_stiffness_n_m2 / (finger.width_m * finger.height_m**3)
 
 
 def youngs_modulus_scale(params: ActuationParams, finger: FingerGeometry) -> float:
@@ -182,7 +179,7 @@ def _node_rest_m(finger: FingerGeometry, ix: int, iy: int, iz: int) -> np.ndarra
     )
 
 
-def _strap_nodes() -> list[tuple[int, int, int]]:
+def _inner_line_nodes() -> list[tuple[int, int, int]]:
     """The free nodes on the inner face's centre line, root first."""
     ix, iy = NODES[0] - 1, (NODES[1] - 1) // 2
     return [(ix, iy, iz) for iz in range(NODES[2] - 2, 0, -1)]
@@ -281,16 +278,6 @@ def add_flex_finger(
     flex.node = node.ravel().tolist()
     for body_name in dropped:  # only after the flex no longer names them: deleting a body deletes its flex
         child.delete(child.body(body_name))
-    # strap sites: root on the base, the inner face's centre-line nodes, the cap's origin
-    strap = [_local(names.flex_strap_site(i, 0), i)]
-    base.add_site(name=strap[0], pos=[0.0, 0.0, 0.0], size=[0.0008, 0, 0], group=4)
-    for k, (ix, iy, iz) in enumerate(_strap_nodes(), start=1):
-        strap.append(_local(names.flex_strap_site(i, k), i))
-        child.body(_local(names.flex_node_body(i, ix, iy, iz), i)).add_site(
-            name=strap[-1], size=[0.0008, 0, 0], group=4
-        )
-    strap.append(_local(names.flex_strap_site(i, len(strap)), i))
-    cap.add_site(name=strap[-1], pos=[0.0, 0.0, 0.0], size=[0.0008, 0, 0], group=4)
     prefix = names.finger_prefix(i)
     frame = finger_body.add_frame()
     frame.attach_body(base, prefix, "")
@@ -315,13 +302,6 @@ def add_flex_finger(
         density=0,
         material="silicone",
     )
-    tendon = spec.add_tendon(name=names.flex_strap_tendon(i))
-    for site in strap:
-        tendon.wrap_site(prefix + site)
-    eq = spec.add_equality(name=names.flex_strap_equality(i), type=mujoco.mjtEq.mjEQ_TENDON)
-    eq.name1 = names.flex_strap_tendon(i)
-    eq.solref = list(STRAP_SOLREF)
-    eq.solimp = list(STRAP_SOLIMP)
     bend = spec.add_tendon(name=names.bend_tendon(i))
     bend.wrap_joint(names.hinge(i, 0), 1.0)
     add_pressure_actuator(spec, i, params)
@@ -339,7 +319,7 @@ class FlexFinger(FingerModel):
     default_fitted_file = None
     stiffness_in_compiled_model = False
     fit_fields = ("bending_stiffness_n_m2", "moment_per_pressure_m3", "moment_gain_per_rad_m3")
-    """The strap sits on the inner face, so ``neutral_axis_depth_m`` is not a parameter of this model."""
+    """The box bends about its centroid, so ``neutral_axis_depth_m`` is not a parameter of this model."""
 
     def n_segments(self, n_links: int | None, finger: FingerGeometry) -> int:
         if n_links is not None:
@@ -385,7 +365,7 @@ class FlexFinger(FingerModel):
         points = np.concatenate(list(samples))
         s = -points[:, 2]
         lc = bending_length_m(finger)
-        ends = [bid(names.flex_base_body(i))] + [bid(names.flex_node_body(i, *n)) for n in _strap_nodes()]
+        ends = [bid(names.flex_base_body(i))] + [bid(names.flex_node_body(i, *n)) for n in _inner_line_nodes()]
         ends.append(bid(names.flex_cap_body(i)))
         dz = lc / (NODES[2] - 1)
         segments = []

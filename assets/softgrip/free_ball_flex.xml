@@ -44,276 +44,456 @@
       <geom name="mount_plate" size="0.065 0.003" pos="0 0 0.003" type="cylinder" contype="0" mass="0.3" material="mount"/>
       <body name="finger0" pos="0.03 0 0" quat="0 0 0 1">
         <site name="finger0_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger0_flexbase">
-          <body name="finger0_flex_0_0_1" pos="-0.025 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_0_1_z" type="slide"/>
+        <body name="finger0_flexroot">
+          <body name="finger0_flexbase_0_0_1" pos="-0.005 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_0_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_0_2" pos="-0.025 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_0_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_0_2_z" type="slide"/>
+          <body name="finger0_flexbase_0_0_2" pos="-0.005 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_0_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_0_3" pos="-0.025 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_0_3_z" type="slide"/>
+          <body name="finger0_flexbase_0_0_3" pos="-0.005 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_0_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_0_4" pos="-0.025 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_0_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_0_4_z" type="slide"/>
+          <body name="finger0_flexbase_0_0_4" pos="-0.005 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_0_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_0_5" pos="-0.025 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_0_5_z" type="slide"/>
+          <body name="finger0_flexbase_0_0_5" pos="-0.005 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_0_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_1_1" pos="-0.025 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_0_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_1_1_z" type="slide"/>
+          <body name="finger0_flexbase_0_1_1" pos="-0.005 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_1_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_1_2" pos="-0.025 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_0_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_1_2_z" type="slide"/>
+          <body name="finger0_flexbase_0_1_2" pos="-0.005 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_1_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_1_3" pos="-0.025 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_0_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_1_3_z" type="slide"/>
+          <body name="finger0_flexbase_0_1_3" pos="-0.005 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_1_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_1_4" pos="-0.025 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_0_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_1_4_z" type="slide"/>
+          <body name="finger0_flexbase_0_1_4" pos="-0.005 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_1_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_1_5" pos="-0.025 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_0_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_1_5_z" type="slide"/>
+          <body name="finger0_flexbase_0_1_5" pos="-0.005 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_1_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_2_1" pos="-0.025 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_2_1_z" type="slide"/>
+          <body name="finger0_flexbase_0_2_1" pos="-0.005 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_2_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_2_2" pos="-0.025 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_0_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_2_2_z" type="slide"/>
+          <body name="finger0_flexbase_0_2_2" pos="-0.005 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_2_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_2_3" pos="-0.025 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_2_3_z" type="slide"/>
+          <body name="finger0_flexbase_0_2_3" pos="-0.005 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_2_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_2_4" pos="-0.025 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_0_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_2_4_z" type="slide"/>
+          <body name="finger0_flexbase_0_2_4" pos="-0.005 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_2_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_0_2_5" pos="-0.025 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_0_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_0_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_0_2_5_z" type="slide"/>
+          <body name="finger0_flexbase_0_2_5" pos="-0.005 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_0_2_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_0_1" pos="-0.0125 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_0_1_z" type="slide"/>
+          <body name="finger0_flexbase_1_0_1" pos="-0.0025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_0_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_0_2" pos="-0.0125 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_1_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_0_2_z" type="slide"/>
+          <body name="finger0_flexbase_1_0_2" pos="-0.0025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_0_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_0_3" pos="-0.0125 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_0_3_z" type="slide"/>
+          <body name="finger0_flexbase_1_0_3" pos="-0.0025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_0_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_0_4" pos="-0.0125 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_1_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_0_4_z" type="slide"/>
+          <body name="finger0_flexbase_1_0_4" pos="-0.0025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_0_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_0_5" pos="-0.0125 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_0_5_z" type="slide"/>
+          <body name="finger0_flexbase_1_0_5" pos="-0.0025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_0_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_1_1" pos="-0.0125 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger0_flex_1_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_1_1_z" type="slide"/>
+          <body name="finger0_flexbase_1_1_1" pos="-0.0025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger0_flexbase_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_1_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_1_2" pos="-0.0125 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger0_flex_1_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_1_2_z" type="slide"/>
+          <body name="finger0_flexbase_1_1_2" pos="-0.0025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger0_flexbase_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_1_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_1_3" pos="-0.0125 0 -0.028">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger0_flex_1_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_1_3_z" type="slide"/>
+          <body name="finger0_flexbase_1_1_3" pos="-0.0025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger0_flexbase_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_1_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_1_4" pos="-0.0125 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger0_flex_1_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_1_4_z" type="slide"/>
+          <body name="finger0_flexbase_1_1_4" pos="-0.0025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger0_flexbase_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_1_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_1_5" pos="-0.0125 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger0_flex_1_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_1_5_z" type="slide"/>
+          <body name="finger0_flexbase_1_1_5" pos="-0.0025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger0_flexbase_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_1_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_2_1" pos="-0.0125 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_2_1_z" type="slide"/>
+          <body name="finger0_flexbase_1_2_1" pos="-0.0025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_2_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_2_2" pos="-0.0125 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_1_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_2_2_z" type="slide"/>
+          <body name="finger0_flexbase_1_2_2" pos="-0.0025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_2_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_2_3" pos="-0.0125 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_2_3_z" type="slide"/>
+          <body name="finger0_flexbase_1_2_3" pos="-0.0025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_2_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_2_4" pos="-0.0125 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_1_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_2_4_z" type="slide"/>
+          <body name="finger0_flexbase_1_2_4" pos="-0.0025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_2_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_1_2_5" pos="-0.0125 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_1_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_1_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_1_2_5_z" type="slide"/>
+          <body name="finger0_flexbase_1_2_5" pos="-0.0025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_1_2_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_0_1" pos="0 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_0_1_z" type="slide"/>
+          <body name="finger0_flexbase_2_0_1" pos="0 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_0_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_0_2" pos="0 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_2_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_0_2_z" type="slide"/>
+          <body name="finger0_flexbase_2_0_2" pos="0 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_2_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_0_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_0_3" pos="0 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_0_3_z" type="slide"/>
+          <body name="finger0_flexbase_2_0_3" pos="0 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_0_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_0_4" pos="0 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_2_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_0_4_z" type="slide"/>
+          <body name="finger0_flexbase_2_0_4" pos="0 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_2_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_0_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_0_5" pos="0 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_0_5_z" type="slide"/>
+          <body name="finger0_flexbase_2_0_5" pos="0 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_0_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_1_1" pos="0 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_2_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_1_1_z" type="slide"/>
+          <body name="finger0_flexbase_2_1_1" pos="0 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_2_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_1_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_1_2" pos="0 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_2_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_1_2_z" type="slide"/>
+          <body name="finger0_flexbase_2_1_2" pos="0 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_2_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_1_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_1_3" pos="0 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_2_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_1_3_z" type="slide"/>
+          <body name="finger0_flexbase_2_1_3" pos="0 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_2_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_1_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_1_4" pos="0 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger0_flex_2_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_1_4_z" type="slide"/>
+          <body name="finger0_flexbase_2_1_4" pos="0 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger0_flexbase_2_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_1_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_1_5" pos="0 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger0_flex_2_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_1_5_z" type="slide"/>
+          <body name="finger0_flexbase_2_1_5" pos="0 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger0_flexbase_2_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_1_5_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_2_1" pos="0 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_2_1_z" type="slide"/>
+          <body name="finger0_flexbase_2_2_1" pos="0 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_2_1_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_2_2" pos="0 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_2_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_2_2_z" type="slide"/>
+          <body name="finger0_flexbase_2_2_2" pos="0 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_2_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_2_2_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_2_3" pos="0 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_2_3_z" type="slide"/>
+          <body name="finger0_flexbase_2_2_3" pos="0 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_2_3_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_2_4" pos="0 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger0_flex_2_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_2_4_z" type="slide"/>
+          <body name="finger0_flexbase_2_2_4" pos="0 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger0_flexbase_2_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_2_4_z" type="slide"/>
           </body>
-          <body name="finger0_flex_2_2_5" pos="0 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger0_flex_2_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger0_flex_2_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger0_flex_2_2_5_z" type="slide"/>
+          <body name="finger0_flexbase_2_2_5" pos="0 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger0_flexbase_2_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flexbase_2_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flexbase_2_2_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_0_1" pos="-0.025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_0_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_0_2" pos="-0.025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger0_flextop_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_0_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_0_3" pos="-0.025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_0_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_0_4" pos="-0.025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger0_flextop_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_0_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_0_5" pos="-0.025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_0_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_1_1" pos="-0.025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_1_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_1_2" pos="-0.025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_1_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_1_3" pos="-0.025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_1_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_1_4" pos="-0.025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_1_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_1_5" pos="-0.025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_1_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_2_1" pos="-0.025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_2_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_2_2" pos="-0.025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger0_flextop_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_2_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_2_3" pos="-0.025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_2_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_2_4" pos="-0.025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger0_flextop_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_2_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_0_2_5" pos="-0.025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger0_flextop_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_0_2_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_0_1" pos="-0.015 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_0_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_0_2" pos="-0.015 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_0_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_0_3" pos="-0.015 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_0_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_0_4" pos="-0.015 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_0_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_0_5" pos="-0.015 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_0_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_1_1" pos="-0.015 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger0_flextop_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_1_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_1_2" pos="-0.015 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger0_flextop_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_1_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_1_3" pos="-0.015 0 -0.028">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger0_flextop_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_1_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_1_4" pos="-0.015 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger0_flextop_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_1_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_1_5" pos="-0.015 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger0_flextop_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_1_5_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_2_1" pos="-0.015 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_2_1_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_2_2" pos="-0.015 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_2_2_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_2_3" pos="-0.015 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_2_3_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_2_4" pos="-0.015 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger0_flextop_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_2_4_z" type="slide"/>
+          </body>
+          <body name="finger0_flextop_1_2_5" pos="-0.015 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger0_flextop_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger0_flextop_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger0_flextop_1_2_5_z" type="slide"/>
           </body>
           <body name="finger0_flexcap" pos="0 0 -0.056">
             <inertial pos="-0.0124993 0 -0.00261504" quat="0 0.707122 0 0.707092" mass="0.00308687" diaginertia="2.40912e-07 1.45636e-07 1.10515e-07"/>
@@ -331,276 +511,456 @@
       </body>
       <body name="finger1" pos="-0.015 0.0259808 0" quat="-0.866025 0 0 0.5">
         <site name="finger1_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger1_flexbase">
-          <body name="finger1_flex_0_0_1" pos="-0.025 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_0_1_z" type="slide"/>
+        <body name="finger1_flexroot">
+          <body name="finger1_flexbase_0_0_1" pos="-0.005 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_0_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_0_2" pos="-0.025 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_0_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_0_2_z" type="slide"/>
+          <body name="finger1_flexbase_0_0_2" pos="-0.005 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_0_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_0_3" pos="-0.025 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_0_3_z" type="slide"/>
+          <body name="finger1_flexbase_0_0_3" pos="-0.005 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_0_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_0_4" pos="-0.025 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_0_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_0_4_z" type="slide"/>
+          <body name="finger1_flexbase_0_0_4" pos="-0.005 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_0_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_0_5" pos="-0.025 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_0_5_z" type="slide"/>
+          <body name="finger1_flexbase_0_0_5" pos="-0.005 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_0_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_1_1" pos="-0.025 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_0_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_1_1_z" type="slide"/>
+          <body name="finger1_flexbase_0_1_1" pos="-0.005 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_1_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_1_2" pos="-0.025 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_0_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_1_2_z" type="slide"/>
+          <body name="finger1_flexbase_0_1_2" pos="-0.005 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_1_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_1_3" pos="-0.025 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_0_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_1_3_z" type="slide"/>
+          <body name="finger1_flexbase_0_1_3" pos="-0.005 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_1_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_1_4" pos="-0.025 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_0_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_1_4_z" type="slide"/>
+          <body name="finger1_flexbase_0_1_4" pos="-0.005 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_1_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_1_5" pos="-0.025 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_0_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_1_5_z" type="slide"/>
+          <body name="finger1_flexbase_0_1_5" pos="-0.005 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_1_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_2_1" pos="-0.025 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_2_1_z" type="slide"/>
+          <body name="finger1_flexbase_0_2_1" pos="-0.005 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_2_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_2_2" pos="-0.025 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_0_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_2_2_z" type="slide"/>
+          <body name="finger1_flexbase_0_2_2" pos="-0.005 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_2_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_2_3" pos="-0.025 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_2_3_z" type="slide"/>
+          <body name="finger1_flexbase_0_2_3" pos="-0.005 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_2_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_2_4" pos="-0.025 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_0_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_2_4_z" type="slide"/>
+          <body name="finger1_flexbase_0_2_4" pos="-0.005 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_2_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_0_2_5" pos="-0.025 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_0_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_0_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_0_2_5_z" type="slide"/>
+          <body name="finger1_flexbase_0_2_5" pos="-0.005 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_0_2_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_0_1" pos="-0.0125 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_0_1_z" type="slide"/>
+          <body name="finger1_flexbase_1_0_1" pos="-0.0025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_0_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_0_2" pos="-0.0125 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_1_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_0_2_z" type="slide"/>
+          <body name="finger1_flexbase_1_0_2" pos="-0.0025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_0_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_0_3" pos="-0.0125 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_0_3_z" type="slide"/>
+          <body name="finger1_flexbase_1_0_3" pos="-0.0025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_0_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_0_4" pos="-0.0125 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_1_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_0_4_z" type="slide"/>
+          <body name="finger1_flexbase_1_0_4" pos="-0.0025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_0_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_0_5" pos="-0.0125 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_0_5_z" type="slide"/>
+          <body name="finger1_flexbase_1_0_5" pos="-0.0025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_0_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_1_1" pos="-0.0125 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger1_flex_1_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_1_1_z" type="slide"/>
+          <body name="finger1_flexbase_1_1_1" pos="-0.0025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger1_flexbase_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_1_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_1_2" pos="-0.0125 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger1_flex_1_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_1_2_z" type="slide"/>
+          <body name="finger1_flexbase_1_1_2" pos="-0.0025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger1_flexbase_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_1_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_1_3" pos="-0.0125 0 -0.028">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger1_flex_1_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_1_3_z" type="slide"/>
+          <body name="finger1_flexbase_1_1_3" pos="-0.0025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger1_flexbase_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_1_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_1_4" pos="-0.0125 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger1_flex_1_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_1_4_z" type="slide"/>
+          <body name="finger1_flexbase_1_1_4" pos="-0.0025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger1_flexbase_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_1_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_1_5" pos="-0.0125 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger1_flex_1_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_1_5_z" type="slide"/>
+          <body name="finger1_flexbase_1_1_5" pos="-0.0025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger1_flexbase_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_1_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_2_1" pos="-0.0125 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_2_1_z" type="slide"/>
+          <body name="finger1_flexbase_1_2_1" pos="-0.0025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_2_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_2_2" pos="-0.0125 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_1_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_2_2_z" type="slide"/>
+          <body name="finger1_flexbase_1_2_2" pos="-0.0025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_2_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_2_3" pos="-0.0125 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_2_3_z" type="slide"/>
+          <body name="finger1_flexbase_1_2_3" pos="-0.0025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_2_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_2_4" pos="-0.0125 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_1_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_2_4_z" type="slide"/>
+          <body name="finger1_flexbase_1_2_4" pos="-0.0025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_2_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_1_2_5" pos="-0.0125 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_1_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_1_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_1_2_5_z" type="slide"/>
+          <body name="finger1_flexbase_1_2_5" pos="-0.0025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_1_2_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_0_1" pos="0 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_0_1_z" type="slide"/>
+          <body name="finger1_flexbase_2_0_1" pos="0 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_0_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_0_2" pos="0 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_2_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_0_2_z" type="slide"/>
+          <body name="finger1_flexbase_2_0_2" pos="0 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_2_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_0_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_0_3" pos="0 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_0_3_z" type="slide"/>
+          <body name="finger1_flexbase_2_0_3" pos="0 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_0_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_0_4" pos="0 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_2_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_0_4_z" type="slide"/>
+          <body name="finger1_flexbase_2_0_4" pos="0 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_2_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_0_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_0_5" pos="0 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_0_5_z" type="slide"/>
+          <body name="finger1_flexbase_2_0_5" pos="0 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_0_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_1_1" pos="0 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_2_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_1_1_z" type="slide"/>
+          <body name="finger1_flexbase_2_1_1" pos="0 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_2_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_1_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_1_2" pos="0 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_2_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_1_2_z" type="slide"/>
+          <body name="finger1_flexbase_2_1_2" pos="0 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_2_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_1_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_1_3" pos="0 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_2_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_1_3_z" type="slide"/>
+          <body name="finger1_flexbase_2_1_3" pos="0 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_2_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_1_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_1_4" pos="0 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger1_flex_2_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_1_4_z" type="slide"/>
+          <body name="finger1_flexbase_2_1_4" pos="0 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger1_flexbase_2_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_1_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_1_5" pos="0 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger1_flex_2_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_1_5_z" type="slide"/>
+          <body name="finger1_flexbase_2_1_5" pos="0 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger1_flexbase_2_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_1_5_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_2_1" pos="0 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_2_1_z" type="slide"/>
+          <body name="finger1_flexbase_2_2_1" pos="0 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_2_1_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_2_2" pos="0 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_2_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_2_2_z" type="slide"/>
+          <body name="finger1_flexbase_2_2_2" pos="0 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_2_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_2_2_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_2_3" pos="0 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_2_3_z" type="slide"/>
+          <body name="finger1_flexbase_2_2_3" pos="0 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_2_3_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_2_4" pos="0 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger1_flex_2_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_2_4_z" type="slide"/>
+          <body name="finger1_flexbase_2_2_4" pos="0 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger1_flexbase_2_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_2_4_z" type="slide"/>
           </body>
-          <body name="finger1_flex_2_2_5" pos="0 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger1_flex_2_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger1_flex_2_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger1_flex_2_2_5_z" type="slide"/>
+          <body name="finger1_flexbase_2_2_5" pos="0 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger1_flexbase_2_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flexbase_2_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flexbase_2_2_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_0_1" pos="-0.025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_0_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_0_2" pos="-0.025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger1_flextop_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_0_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_0_3" pos="-0.025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_0_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_0_4" pos="-0.025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger1_flextop_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_0_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_0_5" pos="-0.025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_0_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_1_1" pos="-0.025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_1_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_1_2" pos="-0.025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_1_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_1_3" pos="-0.025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_1_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_1_4" pos="-0.025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_1_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_1_5" pos="-0.025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_1_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_2_1" pos="-0.025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_2_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_2_2" pos="-0.025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger1_flextop_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_2_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_2_3" pos="-0.025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_2_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_2_4" pos="-0.025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger1_flextop_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_2_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_0_2_5" pos="-0.025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger1_flextop_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_0_2_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_0_1" pos="-0.015 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_0_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_0_2" pos="-0.015 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_0_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_0_3" pos="-0.015 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_0_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_0_4" pos="-0.015 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_0_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_0_5" pos="-0.015 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_0_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_1_1" pos="-0.015 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger1_flextop_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_1_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_1_2" pos="-0.015 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger1_flextop_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_1_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_1_3" pos="-0.015 0 -0.028">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger1_flextop_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_1_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_1_4" pos="-0.015 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger1_flextop_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_1_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_1_5" pos="-0.015 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger1_flextop_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_1_5_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_2_1" pos="-0.015 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_2_1_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_2_2" pos="-0.015 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_2_2_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_2_3" pos="-0.015 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_2_3_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_2_4" pos="-0.015 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger1_flextop_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_2_4_z" type="slide"/>
+          </body>
+          <body name="finger1_flextop_1_2_5" pos="-0.015 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger1_flextop_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger1_flextop_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger1_flextop_1_2_5_z" type="slide"/>
           </body>
           <body name="finger1_flexcap" pos="0 0 -0.056">
             <inertial pos="-0.0124993 0 -0.00261504" quat="0 0.707122 0 0.707092" mass="0.00308687" diaginertia="2.40912e-07 1.45636e-07 1.10515e-07"/>
@@ -618,276 +978,456 @@
       </body>
       <body name="finger2" pos="-0.015 -0.0259808 0" quat="-0.866025 0 0 -0.5">
         <site name="finger2_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger2_flexbase">
-          <body name="finger2_flex_0_0_1" pos="-0.025 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_0_1_z" type="slide"/>
+        <body name="finger2_flexroot">
+          <body name="finger2_flexbase_0_0_1" pos="-0.005 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_0_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_0_2" pos="-0.025 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_0_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_0_2_z" type="slide"/>
+          <body name="finger2_flexbase_0_0_2" pos="-0.005 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_0_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_0_3" pos="-0.025 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_0_3_z" type="slide"/>
+          <body name="finger2_flexbase_0_0_3" pos="-0.005 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_0_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_0_4" pos="-0.025 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_0_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_0_4_z" type="slide"/>
+          <body name="finger2_flexbase_0_0_4" pos="-0.005 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_0_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_0_5" pos="-0.025 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_0_5_z" type="slide"/>
+          <body name="finger2_flexbase_0_0_5" pos="-0.005 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_0_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_1_1" pos="-0.025 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_0_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_1_1_z" type="slide"/>
+          <body name="finger2_flexbase_0_1_1" pos="-0.005 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_1_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_1_2" pos="-0.025 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_0_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_1_2_z" type="slide"/>
+          <body name="finger2_flexbase_0_1_2" pos="-0.005 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_1_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_1_3" pos="-0.025 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_0_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_1_3_z" type="slide"/>
+          <body name="finger2_flexbase_0_1_3" pos="-0.005 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_1_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_1_4" pos="-0.025 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_0_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_1_4_z" type="slide"/>
+          <body name="finger2_flexbase_0_1_4" pos="-0.005 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_1_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_1_5" pos="-0.025 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_0_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_1_5_z" type="slide"/>
+          <body name="finger2_flexbase_0_1_5" pos="-0.005 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_1_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_2_1" pos="-0.025 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_2_1_z" type="slide"/>
+          <body name="finger2_flexbase_0_2_1" pos="-0.005 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_2_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_2_2" pos="-0.025 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_0_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_2_2_z" type="slide"/>
+          <body name="finger2_flexbase_0_2_2" pos="-0.005 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_2_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_2_3" pos="-0.025 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_2_3_z" type="slide"/>
+          <body name="finger2_flexbase_0_2_3" pos="-0.005 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_2_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_2_4" pos="-0.025 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_0_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_2_4_z" type="slide"/>
+          <body name="finger2_flexbase_0_2_4" pos="-0.005 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_2_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_0_2_5" pos="-0.025 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_0_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_0_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_0_2_5_z" type="slide"/>
+          <body name="finger2_flexbase_0_2_5" pos="-0.005 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_0_2_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_0_1" pos="-0.0125 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_0_1_z" type="slide"/>
+          <body name="finger2_flexbase_1_0_1" pos="-0.0025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_0_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_0_2" pos="-0.0125 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_1_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_0_2_z" type="slide"/>
+          <body name="finger2_flexbase_1_0_2" pos="-0.0025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_0_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_0_3" pos="-0.0125 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_0_3_z" type="slide"/>
+          <body name="finger2_flexbase_1_0_3" pos="-0.0025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_0_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_0_4" pos="-0.0125 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_1_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_0_4_z" type="slide"/>
+          <body name="finger2_flexbase_1_0_4" pos="-0.0025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_0_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_0_5" pos="-0.0125 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_0_5_z" type="slide"/>
+          <body name="finger2_flexbase_1_0_5" pos="-0.0025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_0_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_1_1" pos="-0.0125 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger2_flex_1_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_1_1_z" type="slide"/>
+          <body name="finger2_flexbase_1_1_1" pos="-0.0025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger2_flexbase_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_1_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_1_2" pos="-0.0125 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger2_flex_1_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_1_2_z" type="slide"/>
+          <body name="finger2_flexbase_1_1_2" pos="-0.0025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger2_flexbase_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_1_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_1_3" pos="-0.0125 0 -0.028">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger2_flex_1_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_1_3_z" type="slide"/>
+          <body name="finger2_flexbase_1_1_3" pos="-0.0025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger2_flexbase_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_1_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_1_4" pos="-0.0125 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.00104962" diaginertia="1.74936e-08 1.74936e-08 1.74936e-08"/>
-            <joint name="finger2_flex_1_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_1_4_z" type="slide"/>
+          <body name="finger2_flexbase_1_1_4" pos="-0.0025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000413351" diaginertia="6.88918e-09 6.88918e-09 6.88918e-09"/>
+            <joint name="finger2_flexbase_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_1_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_1_5" pos="-0.0125 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.00209923" diaginertia="3.49872e-08 3.49872e-08 3.49872e-08"/>
-            <joint name="finger2_flex_1_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_1_5_z" type="slide"/>
+          <body name="finger2_flexbase_1_1_5" pos="-0.0025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000826702" diaginertia="1.37784e-08 1.37784e-08 1.37784e-08"/>
+            <joint name="finger2_flexbase_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_1_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_2_1" pos="-0.0125 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_2_1_z" type="slide"/>
+          <body name="finger2_flexbase_1_2_1" pos="-0.0025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_2_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_2_2" pos="-0.0125 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_1_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_2_2_z" type="slide"/>
+          <body name="finger2_flexbase_1_2_2" pos="-0.0025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_2_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_2_3" pos="-0.0125 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_2_3_z" type="slide"/>
+          <body name="finger2_flexbase_1_2_3" pos="-0.0025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_2_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_2_4" pos="-0.0125 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_1_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_2_4_z" type="slide"/>
+          <body name="finger2_flexbase_1_2_4" pos="-0.0025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_2_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_1_2_5" pos="-0.0125 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_1_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_1_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_1_2_5_z" type="slide"/>
+          <body name="finger2_flexbase_1_2_5" pos="-0.0025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_1_2_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_0_1" pos="0 -0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_0_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_0_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_0_1_z" type="slide"/>
+          <body name="finger2_flexbase_2_0_1" pos="0 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_0_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_0_2" pos="0 -0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_2_0_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_0_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_0_2_z" type="slide"/>
+          <body name="finger2_flexbase_2_0_2" pos="0 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_2_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_0_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_0_3" pos="0 -0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_0_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_0_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_0_3_z" type="slide"/>
+          <body name="finger2_flexbase_2_0_3" pos="0 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_0_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_0_4" pos="0 -0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_2_0_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_0_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_0_4_z" type="slide"/>
+          <body name="finger2_flexbase_2_0_4" pos="0 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_2_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_0_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_0_5" pos="0 -0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_0_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_0_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_0_5_z" type="slide"/>
+          <body name="finger2_flexbase_2_0_5" pos="0 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_0_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_1_1" pos="0 0 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_2_1_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_1_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_1_1_z" type="slide"/>
+          <body name="finger2_flexbase_2_1_1" pos="0 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_2_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_1_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_1_2" pos="0 0 -0.0373333">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_2_1_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_1_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_1_2_z" type="slide"/>
+          <body name="finger2_flexbase_2_1_2" pos="0 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_2_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_1_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_1_3" pos="0 0 -0.028">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_2_1_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_1_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_1_3_z" type="slide"/>
+          <body name="finger2_flexbase_2_1_3" pos="0 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_2_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_1_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_1_4" pos="0 0 -0.0186667">
-            <inertial pos="0 0 0" mass="0.000262404" diaginertia="4.3734e-09 4.3734e-09 4.3734e-09"/>
-            <joint name="finger2_flex_2_1_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_1_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_1_4_z" type="slide"/>
+          <body name="finger2_flexbase_2_1_4" pos="0 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000103338" diaginertia="1.72229e-09 1.72229e-09 1.72229e-09"/>
+            <joint name="finger2_flexbase_2_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_1_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_1_5" pos="0 0 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000524808" diaginertia="8.7468e-09 8.7468e-09 8.7468e-09"/>
-            <joint name="finger2_flex_2_1_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_1_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_1_5_z" type="slide"/>
+          <body name="finger2_flexbase_2_1_5" pos="0 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000206675" diaginertia="3.44459e-09 3.44459e-09 3.44459e-09"/>
+            <joint name="finger2_flexbase_2_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_1_5_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_2_1" pos="0 0.01 -0.0466667">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_2_1_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_2_1_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_2_1_z" type="slide"/>
+          <body name="finger2_flexbase_2_2_1" pos="0 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_2_1_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_2_2" pos="0 0.01 -0.0373333">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_2_2_2_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_2_2_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_2_2_z" type="slide"/>
+          <body name="finger2_flexbase_2_2_2" pos="0 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_2_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_2_2_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_2_3" pos="0 0.01 -0.028">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_2_3_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_2_3_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_2_3_z" type="slide"/>
+          <body name="finger2_flexbase_2_2_3" pos="0 0.01 -0.028">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_2_3_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_2_4" pos="0 0.01 -0.0186667">
-            <inertial pos="0 0 0" mass="6.5601e-05" diaginertia="1.09335e-09 1.09335e-09 1.09335e-09"/>
-            <joint name="finger2_flex_2_2_4_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_2_4_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_2_4_z" type="slide"/>
+          <body name="finger2_flexbase_2_2_4" pos="0 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="2.58344e-05" diaginertia="4.30574e-10 4.30574e-10 4.30574e-10"/>
+            <joint name="finger2_flexbase_2_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_2_4_z" type="slide"/>
           </body>
-          <body name="finger2_flex_2_2_5" pos="0 0.01 -0.00933333">
-            <inertial pos="0 0 0" mass="0.000131202" diaginertia="2.1867e-09 2.1867e-09 2.1867e-09"/>
-            <joint name="finger2_flex_2_2_5_x" type="slide" axis="1 0 0"/>
-            <joint name="finger2_flex_2_2_5_y" type="slide" axis="0 1 0"/>
-            <joint name="finger2_flex_2_2_5_z" type="slide"/>
+          <body name="finger2_flexbase_2_2_5" pos="0 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="5.16688e-05" diaginertia="8.61147e-10 8.61147e-10 8.61147e-10"/>
+            <joint name="finger2_flexbase_2_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flexbase_2_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flexbase_2_2_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_0_1" pos="-0.025 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_0_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_0_2" pos="-0.025 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger2_flextop_0_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_0_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_0_3" pos="-0.025 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_0_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_0_4" pos="-0.025 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger2_flextop_0_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_0_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_0_5" pos="-0.025 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_0_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_1_1" pos="-0.025 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_0_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_1_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_1_2" pos="-0.025 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_0_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_1_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_1_3" pos="-0.025 0 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_0_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_1_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_1_4" pos="-0.025 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_0_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_1_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_1_5" pos="-0.025 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_0_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_1_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_2_1" pos="-0.025 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_2_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_2_2" pos="-0.025 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger2_flextop_0_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_2_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_2_3" pos="-0.025 0.01 -0.028">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_2_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_2_4" pos="-0.025 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="3.97666e-05" diaginertia="6.62776e-10 6.62776e-10 6.62776e-10"/>
+            <joint name="finger2_flextop_0_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_2_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_0_2_5" pos="-0.025 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="7.95331e-05" diaginertia="1.32555e-09 1.32555e-09 1.32555e-09"/>
+            <joint name="finger2_flextop_0_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_0_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_0_2_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_0_1" pos="-0.015 -0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_0_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_0_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_0_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_0_2" pos="-0.015 -0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_1_0_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_0_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_0_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_0_3" pos="-0.015 -0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_0_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_0_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_0_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_0_4" pos="-0.015 -0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_1_0_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_0_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_0_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_0_5" pos="-0.015 -0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_0_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_0_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_0_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_1_1" pos="-0.015 0 -0.0466667">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger2_flextop_1_1_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_1_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_1_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_1_2" pos="-0.015 0 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger2_flextop_1_1_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_1_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_1_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_1_3" pos="-0.015 0 -0.028">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger2_flextop_1_1_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_1_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_1_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_1_4" pos="-0.015 0 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000636265" diaginertia="1.06044e-08 1.06044e-08 1.06044e-08"/>
+            <joint name="finger2_flextop_1_1_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_1_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_1_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_1_5" pos="-0.015 0 -0.00933333">
+            <inertial pos="0 0 0" mass="0.00127253" diaginertia="2.12088e-08 2.12088e-08 2.12088e-08"/>
+            <joint name="finger2_flextop_1_1_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_1_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_1_5_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_2_1" pos="-0.015 0.01 -0.0466667">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_2_1_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_2_1_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_2_1_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_2_2" pos="-0.015 0.01 -0.0373333">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_1_2_2_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_2_2_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_2_2_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_2_3" pos="-0.015 0.01 -0.028">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_2_3_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_2_3_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_2_3_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_2_4" pos="-0.015 0.01 -0.0186667">
+            <inertial pos="0 0 0" mass="0.000159066" diaginertia="2.6511e-09 2.6511e-09 2.6511e-09"/>
+            <joint name="finger2_flextop_1_2_4_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_2_4_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_2_4_z" type="slide"/>
+          </body>
+          <body name="finger2_flextop_1_2_5" pos="-0.015 0.01 -0.00933333">
+            <inertial pos="0 0 0" mass="0.000318132" diaginertia="5.30221e-09 5.30221e-09 5.30221e-09"/>
+            <joint name="finger2_flextop_1_2_5_x" type="slide" axis="1 0 0"/>
+            <joint name="finger2_flextop_1_2_5_y" type="slide" axis="0 1 0"/>
+            <joint name="finger2_flextop_1_2_5_z" type="slide"/>
           </body>
           <body name="finger2_flexcap" pos="0 0 -0.056">
             <inertial pos="-0.0124993 0 -0.00261504" quat="0 0.707122 0 0.707092" mass="0.00308687" diaginertia="2.40912e-07 1.45636e-07 1.10515e-07"/>
@@ -907,17 +1447,29 @@
   </worldbody>
 
   <deformable>
-    <flex name="finger0_flex" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase finger0_flexbase" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.0125 -0.01 -0.056 -0.0125 -0.01 -0.0466667 -0.0125 -0.01 -0.0373333 -0.0125 -0.01 -0.028 -0.0125 -0.01 -0.0186667 -0.0125 -0.01 -0.00933333 -0.0125 -0.01 -1e-11 -0.0125 0 -0.056 -0.0125 0 -0.0466667 -0.0125 0 -0.0373333 -0.0125 0 -0.028 -0.0125 0 -0.0186667 -0.0125 0 -0.00933333 -0.0125 0 -1e-11 -0.0125 0.01 -0.056 -0.0125 0.01 -0.0466667 -0.0125 0.01 -0.0373333 -0.0125 0.01 -0.028 -0.0125 0.01 -0.0186667 -0.0125 0.01 -0.00933333 -0.0125 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger0_flexcap finger0_flex_0_0_1 finger0_flex_0_0_2 finger0_flex_0_0_3 finger0_flex_0_0_4 finger0_flex_0_0_5 finger0_flexbase finger0_flexcap finger0_flex_0_1_1 finger0_flex_0_1_2 finger0_flex_0_1_3 finger0_flex_0_1_4 finger0_flex_0_1_5 finger0_flexbase finger0_flexcap finger0_flex_0_2_1 finger0_flex_0_2_2 finger0_flex_0_2_3 finger0_flex_0_2_4 finger0_flex_0_2_5 finger0_flexbase finger0_flexcap finger0_flex_1_0_1 finger0_flex_1_0_2 finger0_flex_1_0_3 finger0_flex_1_0_4 finger0_flex_1_0_5 finger0_flexbase finger0_flexcap finger0_flex_1_1_1 finger0_flex_1_1_2 finger0_flex_1_1_3 finger0_flex_1_1_4 finger0_flex_1_1_5 finger0_flexbase finger0_flexcap finger0_flex_1_2_1 finger0_flex_1_2_2 finger0_flex_1_2_3 finger0_flex_1_2_4 finger0_flex_1_2_5 finger0_flexbase finger0_flexcap finger0_flex_2_0_1 finger0_flex_2_0_2 finger0_flex_2_0_3 finger0_flex_2_0_4 finger0_flex_2_0_5 finger0_flexbase finger0_flexcap finger0_flex_2_1_1 finger0_flex_2_1_2 finger0_flex_2_1_3 finger0_flex_2_1_4 finger0_flex_2_1_5 finger0_flexbase finger0_flexcap finger0_flex_2_2_1 finger0_flex_2_2_2 finger0_flex_2_2_3 finger0_flex_2_2_4 finger0_flex_2_2_5 finger0_flexbase" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.0125 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 -0.01 -1e-11 -0.0125 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0 -1e-11 -0.0125 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
+    <flex name="finger0_flexbase" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot" vertex="-0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11 -0.0025 -0.01 -0.056 -0.0025 -0.01 -0.0466667 -0.0025 -0.01 -0.0373333 -0.0025 -0.01 -0.028 -0.0025 -0.01 -0.0186667 -0.0025 -0.01 -0.00933333 -0.0025 -0.01 -1e-11 -0.0025 0 -0.056 -0.0025 0 -0.0466667 -0.0025 0 -0.0373333 -0.0025 0 -0.028 -0.0025 0 -0.0186667 -0.0025 0 -0.00933333 -0.0025 0 -1e-11 -0.0025 0.01 -0.056 -0.0025 0.01 -0.0466667 -0.0025 0.01 -0.0373333 -0.0025 0.01 -0.028 -0.0025 0.01 -0.0186667 -0.0025 0.01 -0.00933333 -0.0025 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger0_flexcap finger0_flexbase_0_0_1 finger0_flexbase_0_0_2 finger0_flexbase_0_0_3 finger0_flexbase_0_0_4 finger0_flexbase_0_0_5 finger0_flexroot finger0_flexcap finger0_flexbase_0_1_1 finger0_flexbase_0_1_2 finger0_flexbase_0_1_3 finger0_flexbase_0_1_4 finger0_flexbase_0_1_5 finger0_flexroot finger0_flexcap finger0_flexbase_0_2_1 finger0_flexbase_0_2_2 finger0_flexbase_0_2_3 finger0_flexbase_0_2_4 finger0_flexbase_0_2_5 finger0_flexroot finger0_flexcap finger0_flexbase_1_0_1 finger0_flexbase_1_0_2 finger0_flexbase_1_0_3 finger0_flexbase_1_0_4 finger0_flexbase_1_0_5 finger0_flexroot finger0_flexcap finger0_flexbase_1_1_1 finger0_flexbase_1_1_2 finger0_flexbase_1_1_3 finger0_flexbase_1_1_4 finger0_flexbase_1_1_5 finger0_flexroot finger0_flexcap finger0_flexbase_1_2_1 finger0_flexbase_1_2_2 finger0_flexbase_1_2_3 finger0_flexbase_1_2_4 finger0_flexbase_1_2_5 finger0_flexroot finger0_flexcap finger0_flexbase_2_0_1 finger0_flexbase_2_0_2 finger0_flexbase_2_0_3 finger0_flexbase_2_0_4 finger0_flexbase_2_0_5 finger0_flexroot finger0_flexcap finger0_flexbase_2_1_1 finger0_flexbase_2_1_2 finger0_flexbase_2_1_3 finger0_flexbase_2_1_4 finger0_flexbase_2_1_5 finger0_flexroot finger0_flexcap finger0_flexbase_2_2_1 finger0_flexbase_2_2_2 finger0_flexbase_2_2_3 finger0_flexbase_2_2_4 finger0_flexbase_2_2_5 finger0_flexroot" nodecoord="-0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11 -0.0025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 -0.01 -1e-11 -0.0025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0 -1e-11 -0.0025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
       <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
-      <elasticity young="921600" poisson="0.3" damping="0.00444395"/>
+      <elasticity young="2.54607e+07" poisson="0.3" damping="0.00444395"/>
     </flex>
-    <flex name="finger1_flex" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase finger1_flexbase" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.0125 -0.01 -0.056 -0.0125 -0.01 -0.0466667 -0.0125 -0.01 -0.0373333 -0.0125 -0.01 -0.028 -0.0125 -0.01 -0.0186667 -0.0125 -0.01 -0.00933333 -0.0125 -0.01 -1e-11 -0.0125 0 -0.056 -0.0125 0 -0.0466667 -0.0125 0 -0.0373333 -0.0125 0 -0.028 -0.0125 0 -0.0186667 -0.0125 0 -0.00933333 -0.0125 0 -1e-11 -0.0125 0.01 -0.056 -0.0125 0.01 -0.0466667 -0.0125 0.01 -0.0373333 -0.0125 0.01 -0.028 -0.0125 0.01 -0.0186667 -0.0125 0.01 -0.00933333 -0.0125 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger1_flexcap finger1_flex_0_0_1 finger1_flex_0_0_2 finger1_flex_0_0_3 finger1_flex_0_0_4 finger1_flex_0_0_5 finger1_flexbase finger1_flexcap finger1_flex_0_1_1 finger1_flex_0_1_2 finger1_flex_0_1_3 finger1_flex_0_1_4 finger1_flex_0_1_5 finger1_flexbase finger1_flexcap finger1_flex_0_2_1 finger1_flex_0_2_2 finger1_flex_0_2_3 finger1_flex_0_2_4 finger1_flex_0_2_5 finger1_flexbase finger1_flexcap finger1_flex_1_0_1 finger1_flex_1_0_2 finger1_flex_1_0_3 finger1_flex_1_0_4 finger1_flex_1_0_5 finger1_flexbase finger1_flexcap finger1_flex_1_1_1 finger1_flex_1_1_2 finger1_flex_1_1_3 finger1_flex_1_1_4 finger1_flex_1_1_5 finger1_flexbase finger1_flexcap finger1_flex_1_2_1 finger1_flex_1_2_2 finger1_flex_1_2_3 finger1_flex_1_2_4 finger1_flex_1_2_5 finger1_flexbase finger1_flexcap finger1_flex_2_0_1 finger1_flex_2_0_2 finger1_flex_2_0_3 finger1_flex_2_0_4 finger1_flex_2_0_5 finger1_flexbase finger1_flexcap finger1_flex_2_1_1 finger1_flex_2_1_2 finger1_flex_2_1_3 finger1_flex_2_1_4 finger1_flex_2_1_5 finger1_flexbase finger1_flexcap finger1_flex_2_2_1 finger1_flex_2_2_2 finger1_flex_2_2_3 finger1_flex_2_2_4 finger1_flex_2_2_5 finger1_flexbase" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.0125 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 -0.01 -1e-11 -0.0125 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0 -1e-11 -0.0125 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
+    <flex name="finger0_flextop" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot finger0_flexroot" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.015 -0.01 -0.056 -0.015 -0.01 -0.0466667 -0.015 -0.01 -0.0373333 -0.015 -0.01 -0.028 -0.015 -0.01 -0.0186667 -0.015 -0.01 -0.00933333 -0.015 -0.01 -1e-11 -0.015 0 -0.056 -0.015 0 -0.0466667 -0.015 0 -0.0373333 -0.015 0 -0.028 -0.015 0 -0.0186667 -0.015 0 -0.00933333 -0.015 0 -1e-11 -0.015 0.01 -0.056 -0.015 0.01 -0.0466667 -0.015 0.01 -0.0373333 -0.015 0.01 -0.028 -0.015 0.01 -0.0186667 -0.015 0.01 -0.00933333 -0.015 0.01 -1e-11 -0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger0_flexcap finger0_flextop_0_0_1 finger0_flextop_0_0_2 finger0_flextop_0_0_3 finger0_flextop_0_0_4 finger0_flextop_0_0_5 finger0_flexroot finger0_flexcap finger0_flextop_0_1_1 finger0_flextop_0_1_2 finger0_flextop_0_1_3 finger0_flextop_0_1_4 finger0_flextop_0_1_5 finger0_flexroot finger0_flexcap finger0_flextop_0_2_1 finger0_flextop_0_2_2 finger0_flextop_0_2_3 finger0_flextop_0_2_4 finger0_flextop_0_2_5 finger0_flexroot finger0_flexcap finger0_flextop_1_0_1 finger0_flextop_1_0_2 finger0_flextop_1_0_3 finger0_flextop_1_0_4 finger0_flextop_1_0_5 finger0_flexroot finger0_flexcap finger0_flextop_1_1_1 finger0_flextop_1_1_2 finger0_flextop_1_1_3 finger0_flextop_1_1_4 finger0_flextop_1_1_5 finger0_flexroot finger0_flexcap finger0_flextop_1_2_1 finger0_flextop_1_2_2 finger0_flextop_1_2_3 finger0_flextop_1_2_4 finger0_flextop_1_2_5 finger0_flexroot finger0_flexcap finger0_flexbase_0_0_1 finger0_flexbase_0_0_2 finger0_flexbase_0_0_3 finger0_flexbase_0_0_4 finger0_flexbase_0_0_5 finger0_flexroot finger0_flexcap finger0_flexbase_0_1_1 finger0_flexbase_0_1_2 finger0_flexbase_0_1_3 finger0_flexbase_0_1_4 finger0_flexbase_0_1_5 finger0_flexroot finger0_flexcap finger0_flexbase_0_2_1 finger0_flexbase_0_2_2 finger0_flexbase_0_2_3 finger0_flexbase_0_2_4 finger0_flexbase_0_2_5 finger0_flexroot" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.015 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 -0.01 -1e-11 -0.015 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0 -1e-11 -0.015 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0.01 -1e-11 -0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11">
       <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
-      <elasticity young="921600" poisson="0.3" damping="0.00444395"/>
+      <elasticity young="254607" poisson="0.3" damping="0.00444395"/>
     </flex>
-    <flex name="finger2_flex" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase finger2_flexbase" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.0125 -0.01 -0.056 -0.0125 -0.01 -0.0466667 -0.0125 -0.01 -0.0373333 -0.0125 -0.01 -0.028 -0.0125 -0.01 -0.0186667 -0.0125 -0.01 -0.00933333 -0.0125 -0.01 -1e-11 -0.0125 0 -0.056 -0.0125 0 -0.0466667 -0.0125 0 -0.0373333 -0.0125 0 -0.028 -0.0125 0 -0.0186667 -0.0125 0 -0.00933333 -0.0125 0 -1e-11 -0.0125 0.01 -0.056 -0.0125 0.01 -0.0466667 -0.0125 0.01 -0.0373333 -0.0125 0.01 -0.028 -0.0125 0.01 -0.0186667 -0.0125 0.01 -0.00933333 -0.0125 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger2_flexcap finger2_flex_0_0_1 finger2_flex_0_0_2 finger2_flex_0_0_3 finger2_flex_0_0_4 finger2_flex_0_0_5 finger2_flexbase finger2_flexcap finger2_flex_0_1_1 finger2_flex_0_1_2 finger2_flex_0_1_3 finger2_flex_0_1_4 finger2_flex_0_1_5 finger2_flexbase finger2_flexcap finger2_flex_0_2_1 finger2_flex_0_2_2 finger2_flex_0_2_3 finger2_flex_0_2_4 finger2_flex_0_2_5 finger2_flexbase finger2_flexcap finger2_flex_1_0_1 finger2_flex_1_0_2 finger2_flex_1_0_3 finger2_flex_1_0_4 finger2_flex_1_0_5 finger2_flexbase finger2_flexcap finger2_flex_1_1_1 finger2_flex_1_1_2 finger2_flex_1_1_3 finger2_flex_1_1_4 finger2_flex_1_1_5 finger2_flexbase finger2_flexcap finger2_flex_1_2_1 finger2_flex_1_2_2 finger2_flex_1_2_3 finger2_flex_1_2_4 finger2_flex_1_2_5 finger2_flexbase finger2_flexcap finger2_flex_2_0_1 finger2_flex_2_0_2 finger2_flex_2_0_3 finger2_flex_2_0_4 finger2_flex_2_0_5 finger2_flexbase finger2_flexcap finger2_flex_2_1_1 finger2_flex_2_1_2 finger2_flex_2_1_3 finger2_flex_2_1_4 finger2_flex_2_1_5 finger2_flexbase finger2_flexcap finger2_flex_2_2_1 finger2_flex_2_2_2 finger2_flex_2_2_3 finger2_flex_2_2_4 finger2_flex_2_2_5 finger2_flexbase" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.0125 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 -0.01 -1e-11 -0.0125 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0 -1e-11 -0.0125 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0125 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
+    <flex name="finger1_flexbase" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot" vertex="-0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11 -0.0025 -0.01 -0.056 -0.0025 -0.01 -0.0466667 -0.0025 -0.01 -0.0373333 -0.0025 -0.01 -0.028 -0.0025 -0.01 -0.0186667 -0.0025 -0.01 -0.00933333 -0.0025 -0.01 -1e-11 -0.0025 0 -0.056 -0.0025 0 -0.0466667 -0.0025 0 -0.0373333 -0.0025 0 -0.028 -0.0025 0 -0.0186667 -0.0025 0 -0.00933333 -0.0025 0 -1e-11 -0.0025 0.01 -0.056 -0.0025 0.01 -0.0466667 -0.0025 0.01 -0.0373333 -0.0025 0.01 -0.028 -0.0025 0.01 -0.0186667 -0.0025 0.01 -0.00933333 -0.0025 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger1_flexcap finger1_flexbase_0_0_1 finger1_flexbase_0_0_2 finger1_flexbase_0_0_3 finger1_flexbase_0_0_4 finger1_flexbase_0_0_5 finger1_flexroot finger1_flexcap finger1_flexbase_0_1_1 finger1_flexbase_0_1_2 finger1_flexbase_0_1_3 finger1_flexbase_0_1_4 finger1_flexbase_0_1_5 finger1_flexroot finger1_flexcap finger1_flexbase_0_2_1 finger1_flexbase_0_2_2 finger1_flexbase_0_2_3 finger1_flexbase_0_2_4 finger1_flexbase_0_2_5 finger1_flexroot finger1_flexcap finger1_flexbase_1_0_1 finger1_flexbase_1_0_2 finger1_flexbase_1_0_3 finger1_flexbase_1_0_4 finger1_flexbase_1_0_5 finger1_flexroot finger1_flexcap finger1_flexbase_1_1_1 finger1_flexbase_1_1_2 finger1_flexbase_1_1_3 finger1_flexbase_1_1_4 finger1_flexbase_1_1_5 finger1_flexroot finger1_flexcap finger1_flexbase_1_2_1 finger1_flexbase_1_2_2 finger1_flexbase_1_2_3 finger1_flexbase_1_2_4 finger1_flexbase_1_2_5 finger1_flexroot finger1_flexcap finger1_flexbase_2_0_1 finger1_flexbase_2_0_2 finger1_flexbase_2_0_3 finger1_flexbase_2_0_4 finger1_flexbase_2_0_5 finger1_flexroot finger1_flexcap finger1_flexbase_2_1_1 finger1_flexbase_2_1_2 finger1_flexbase_2_1_3 finger1_flexbase_2_1_4 finger1_flexbase_2_1_5 finger1_flexroot finger1_flexcap finger1_flexbase_2_2_1 finger1_flexbase_2_2_2 finger1_flexbase_2_2_3 finger1_flexbase_2_2_4 finger1_flexbase_2_2_5 finger1_flexroot" nodecoord="-0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11 -0.0025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 -0.01 -1e-11 -0.0025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0 -1e-11 -0.0025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
       <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
-      <elasticity young="921600" poisson="0.3" damping="0.00444395"/>
+      <elasticity young="2.54607e+07" poisson="0.3" damping="0.00444395"/>
+    </flex>
+    <flex name="finger1_flextop" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot finger1_flexroot" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.015 -0.01 -0.056 -0.015 -0.01 -0.0466667 -0.015 -0.01 -0.0373333 -0.015 -0.01 -0.028 -0.015 -0.01 -0.0186667 -0.015 -0.01 -0.00933333 -0.015 -0.01 -1e-11 -0.015 0 -0.056 -0.015 0 -0.0466667 -0.015 0 -0.0373333 -0.015 0 -0.028 -0.015 0 -0.0186667 -0.015 0 -0.00933333 -0.015 0 -1e-11 -0.015 0.01 -0.056 -0.015 0.01 -0.0466667 -0.015 0.01 -0.0373333 -0.015 0.01 -0.028 -0.015 0.01 -0.0186667 -0.015 0.01 -0.00933333 -0.015 0.01 -1e-11 -0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger1_flexcap finger1_flextop_0_0_1 finger1_flextop_0_0_2 finger1_flextop_0_0_3 finger1_flextop_0_0_4 finger1_flextop_0_0_5 finger1_flexroot finger1_flexcap finger1_flextop_0_1_1 finger1_flextop_0_1_2 finger1_flextop_0_1_3 finger1_flextop_0_1_4 finger1_flextop_0_1_5 finger1_flexroot finger1_flexcap finger1_flextop_0_2_1 finger1_flextop_0_2_2 finger1_flextop_0_2_3 finger1_flextop_0_2_4 finger1_flextop_0_2_5 finger1_flexroot finger1_flexcap finger1_flextop_1_0_1 finger1_flextop_1_0_2 finger1_flextop_1_0_3 finger1_flextop_1_0_4 finger1_flextop_1_0_5 finger1_flexroot finger1_flexcap finger1_flextop_1_1_1 finger1_flextop_1_1_2 finger1_flextop_1_1_3 finger1_flextop_1_1_4 finger1_flextop_1_1_5 finger1_flexroot finger1_flexcap finger1_flextop_1_2_1 finger1_flextop_1_2_2 finger1_flextop_1_2_3 finger1_flextop_1_2_4 finger1_flextop_1_2_5 finger1_flexroot finger1_flexcap finger1_flexbase_0_0_1 finger1_flexbase_0_0_2 finger1_flexbase_0_0_3 finger1_flexbase_0_0_4 finger1_flexbase_0_0_5 finger1_flexroot finger1_flexcap finger1_flexbase_0_1_1 finger1_flexbase_0_1_2 finger1_flexbase_0_1_3 finger1_flexbase_0_1_4 finger1_flexbase_0_1_5 finger1_flexroot finger1_flexcap finger1_flexbase_0_2_1 finger1_flexbase_0_2_2 finger1_flexbase_0_2_3 finger1_flexbase_0_2_4 finger1_flexbase_0_2_5 finger1_flexroot" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.015 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 -0.01 -1e-11 -0.015 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0 -1e-11 -0.015 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0.01 -1e-11 -0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11">
+      <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
+      <elasticity young="254607" poisson="0.3" damping="0.00444395"/>
+    </flex>
+    <flex name="finger2_flexbase" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot" vertex="-0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11 -0.0025 -0.01 -0.056 -0.0025 -0.01 -0.0466667 -0.0025 -0.01 -0.0373333 -0.0025 -0.01 -0.028 -0.0025 -0.01 -0.0186667 -0.0025 -0.01 -0.00933333 -0.0025 -0.01 -1e-11 -0.0025 0 -0.056 -0.0025 0 -0.0466667 -0.0025 0 -0.0373333 -0.0025 0 -0.028 -0.0025 0 -0.0186667 -0.0025 0 -0.00933333 -0.0025 0 -1e-11 -0.0025 0.01 -0.056 -0.0025 0.01 -0.0466667 -0.0025 0.01 -0.0373333 -0.0025 0.01 -0.028 -0.0025 0.01 -0.0186667 -0.0025 0.01 -0.00933333 -0.0025 0.01 -1e-11 0 -0.01 -0.056 0 -0.01 -0.0466667 0 -0.01 -0.0373333 0 -0.01 -0.028 0 -0.01 -0.0186667 0 -0.01 -0.00933333 0 -0.01 -1e-11 0 0 -0.056 0 0 -0.0466667 0 0 -0.0373333 0 0 -0.028 0 0 -0.0186667 0 0 -0.00933333 0 0 -1e-11 0 0.01 -0.056 0 0.01 -0.0466667 0 0.01 -0.0373333 0 0.01 -0.028 0 0.01 -0.0186667 0 0.01 -0.00933333 0 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger2_flexcap finger2_flexbase_0_0_1 finger2_flexbase_0_0_2 finger2_flexbase_0_0_3 finger2_flexbase_0_0_4 finger2_flexbase_0_0_5 finger2_flexroot finger2_flexcap finger2_flexbase_0_1_1 finger2_flexbase_0_1_2 finger2_flexbase_0_1_3 finger2_flexbase_0_1_4 finger2_flexbase_0_1_5 finger2_flexroot finger2_flexcap finger2_flexbase_0_2_1 finger2_flexbase_0_2_2 finger2_flexbase_0_2_3 finger2_flexbase_0_2_4 finger2_flexbase_0_2_5 finger2_flexroot finger2_flexcap finger2_flexbase_1_0_1 finger2_flexbase_1_0_2 finger2_flexbase_1_0_3 finger2_flexbase_1_0_4 finger2_flexbase_1_0_5 finger2_flexroot finger2_flexcap finger2_flexbase_1_1_1 finger2_flexbase_1_1_2 finger2_flexbase_1_1_3 finger2_flexbase_1_1_4 finger2_flexbase_1_1_5 finger2_flexroot finger2_flexcap finger2_flexbase_1_2_1 finger2_flexbase_1_2_2 finger2_flexbase_1_2_3 finger2_flexbase_1_2_4 finger2_flexbase_1_2_5 finger2_flexroot finger2_flexcap finger2_flexbase_2_0_1 finger2_flexbase_2_0_2 finger2_flexbase_2_0_3 finger2_flexbase_2_0_4 finger2_flexbase_2_0_5 finger2_flexroot finger2_flexcap finger2_flexbase_2_1_1 finger2_flexbase_2_1_2 finger2_flexbase_2_1_3 finger2_flexbase_2_1_4 finger2_flexbase_2_1_5 finger2_flexroot finger2_flexcap finger2_flexbase_2_2_1 finger2_flexbase_2_2_2 finger2_flexbase_2_2_3 finger2_flexbase_2_2_4 finger2_flexbase_2_2_5 finger2_flexroot" nodecoord="-0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11 -0.0025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 -0.01 -1e-11 -0.0025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0 -1e-11 -0.0025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.0025 0.01 -1e-11 0 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.01 -1e-11 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -1e-11 0 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0.01 -1e-11">
+      <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
+      <elasticity young="2.54607e+07" poisson="0.3" damping="0.00444395"/>
+    </flex>
+    <flex name="finger2_flextop" dim="3" radius="0.0005" rgba="0.93 0.93 0.88 1" flatskin="true" cellcount="1 1 3" dof="quadratic" body="finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot finger2_flexroot" vertex="-0.025 -0.01 -0.056 -0.025 -0.01 -0.0466667 -0.025 -0.01 -0.0373333 -0.025 -0.01 -0.028 -0.025 -0.01 -0.0186667 -0.025 -0.01 -0.00933333 -0.025 -0.01 -1e-11 -0.025 0 -0.056 -0.025 0 -0.0466667 -0.025 0 -0.0373333 -0.025 0 -0.028 -0.025 0 -0.0186667 -0.025 0 -0.00933333 -0.025 0 -1e-11 -0.025 0.01 -0.056 -0.025 0.01 -0.0466667 -0.025 0.01 -0.0373333 -0.025 0.01 -0.028 -0.025 0.01 -0.0186667 -0.025 0.01 -0.00933333 -0.025 0.01 -1e-11 -0.015 -0.01 -0.056 -0.015 -0.01 -0.0466667 -0.015 -0.01 -0.0373333 -0.015 -0.01 -0.028 -0.015 -0.01 -0.0186667 -0.015 -0.01 -0.00933333 -0.015 -0.01 -1e-11 -0.015 0 -0.056 -0.015 0 -0.0466667 -0.015 0 -0.0373333 -0.015 0 -0.028 -0.015 0 -0.0186667 -0.015 0 -0.00933333 -0.015 0 -1e-11 -0.015 0.01 -0.056 -0.015 0.01 -0.0466667 -0.015 0.01 -0.0373333 -0.015 0.01 -0.028 -0.015 0.01 -0.0186667 -0.015 0.01 -0.00933333 -0.015 0.01 -1e-11 -0.005 -0.01 -0.056 -0.005 -0.01 -0.0466667 -0.005 -0.01 -0.0373333 -0.005 -0.01 -0.028 -0.005 -0.01 -0.0186667 -0.005 -0.01 -0.00933333 -0.005 -0.01 -1e-11 -0.005 0 -0.056 -0.005 0 -0.0466667 -0.005 0 -0.0373333 -0.005 0 -0.028 -0.005 0 -0.0186667 -0.005 0 -0.00933333 -0.005 0 -1e-11 -0.005 0.01 -0.056 -0.005 0.01 -0.0466667 -0.005 0.01 -0.0373333 -0.005 0.01 -0.028 -0.005 0.01 -0.0186667 -0.005 0.01 -0.00933333 -0.005 0.01 -1e-11" element="0 7 21 8 0 21 1 8 21 7 28 8 21 28 29 8 21 22 1 8 21 29 22 8 1 8 22 9 1 22 2 9 22 8 29 9 22 29 30 9 22 23 2 9 22 30 23 9 2 9 23 10 2 23 3 10 23 9 30 10 23 30 31 10 23 24 3 10 23 31 24 10 3 10 24 11 3 24 4 11 24 10 31 11 24 31 32 11 24 25 4 11 24 32 25 11 4 11 25 12 4 25 5 12 25 11 32 12 25 32 33 12 25 26 5 12 25 33 26 12 5 12 26 13 5 26 6 13 26 12 33 13 26 33 34 13 26 27 6 13 26 34 27 13 7 14 28 15 7 28 8 15 28 14 35 15 28 35 36 15 28 29 8 15 28 36 29 15 8 15 29 16 8 29 9 16 29 15 36 16 29 36 37 16 29 30 9 16 29 37 30 16 9 16 30 17 9 30 10 17 30 16 37 17 30 37 38 17 30 31 10 17 30 38 31 17 10 17 31 18 10 31 11 18 31 17 38 18 31 38 39 18 31 32 11 18 31 39 32 18 11 18 32 19 11 32 12 19 32 18 39 19 32 39 40 19 32 33 12 19 32 40 33 19 12 19 33 20 12 33 13 20 33 19 40 20 33 40 41 20 33 34 13 20 33 41 34 20 21 28 42 29 21 42 22 29 42 28 49 29 42 49 50 29 42 43 22 29 42 50 43 29 22 29 43 30 22 43 23 30 43 29 50 30 43 50 51 30 43 44 23 30 43 51 44 30 23 30 44 31 23 44 24 31 44 30 51 31 44 51 52 31 44 45 24 31 44 52 45 31 24 31 45 32 24 45 25 32 45 31 52 32 45 52 53 32 45 46 25 32 45 53 46 32 25 32 46 33 25 46 26 33 46 32 53 33 46 53 54 33 46 47 26 33 46 54 47 33 26 33 47 34 26 47 27 34 47 33 54 34 47 54 55 34 47 48 27 34 47 55 48 34 28 35 49 36 28 49 29 36 49 35 56 36 49 56 57 36 49 50 29 36 49 57 50 36 29 36 50 37 29 50 30 37 50 36 57 37 50 57 58 37 50 51 30 37 50 58 51 37 30 37 51 38 30 51 31 38 51 37 58 38 51 58 59 38 51 52 31 38 51 59 52 38 31 38 52 39 31 52 32 39 52 38 59 39 52 59 60 39 52 53 32 39 52 60 53 39 32 39 53 40 32 53 33 40 53 39 60 40 53 60 61 40 53 54 33 40 53 61 54 40 33 40 54 41 33 54 34 41 54 40 61 41 54 61 62 41 54 55 34 41 54 62 55 41" node="finger2_flexcap finger2_flextop_0_0_1 finger2_flextop_0_0_2 finger2_flextop_0_0_3 finger2_flextop_0_0_4 finger2_flextop_0_0_5 finger2_flexroot finger2_flexcap finger2_flextop_0_1_1 finger2_flextop_0_1_2 finger2_flextop_0_1_3 finger2_flextop_0_1_4 finger2_flextop_0_1_5 finger2_flexroot finger2_flexcap finger2_flextop_0_2_1 finger2_flextop_0_2_2 finger2_flextop_0_2_3 finger2_flextop_0_2_4 finger2_flextop_0_2_5 finger2_flexroot finger2_flexcap finger2_flextop_1_0_1 finger2_flextop_1_0_2 finger2_flextop_1_0_3 finger2_flextop_1_0_4 finger2_flextop_1_0_5 finger2_flexroot finger2_flexcap finger2_flextop_1_1_1 finger2_flextop_1_1_2 finger2_flextop_1_1_3 finger2_flextop_1_1_4 finger2_flextop_1_1_5 finger2_flexroot finger2_flexcap finger2_flextop_1_2_1 finger2_flextop_1_2_2 finger2_flextop_1_2_3 finger2_flextop_1_2_4 finger2_flextop_1_2_5 finger2_flexroot finger2_flexcap finger2_flexbase_0_0_1 finger2_flexbase_0_0_2 finger2_flexbase_0_0_3 finger2_flexbase_0_0_4 finger2_flexbase_0_0_5 finger2_flexroot finger2_flexcap finger2_flexbase_0_1_1 finger2_flexbase_0_1_2 finger2_flexbase_0_1_3 finger2_flexbase_0_1_4 finger2_flexbase_0_1_5 finger2_flexroot finger2_flexcap finger2_flexbase_0_2_1 finger2_flexbase_0_2_2 finger2_flexbase_0_2_3 finger2_flexbase_0_2_4 finger2_flexbase_0_2_5 finger2_flexroot" nodecoord="-0.025 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 -0.01 -1e-11 -0.025 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0 -1e-11 -0.025 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.025 0.01 -1e-11 -0.015 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 -0.01 -1e-11 -0.015 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0 -1e-11 -0.015 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.015 0.01 -1e-11 -0.005 -0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 -0.01 -1e-11 -0.005 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0 -1e-11 -0.005 0.01 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 -0.005 0.01 -1e-11">
+      <contact contype="2" conaffinity="0" condim="4" priority="1" friction="0.8" solimp="0.95 0.99" selfcollide="none"/>
+      <elasticity young="254607" poisson="0.3" damping="0.00444395"/>
     </flex>
   </deformable>
 

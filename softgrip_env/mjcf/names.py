@@ -106,25 +106,32 @@ ROD_CAP_MESH = "rod_tipcap"
 """Mesh asset of the rod finger's rigid tip cap (its ribbed slice), shared by the fingers."""
 
 
-def flex_solid(i: int) -> str:
-    """Name of finger ``i``'s volumetric flexcomp in the flex model."""
-    return f"finger{i}_flex"
+FLEX_LAYERS = ("base", "top")
+"""The flex finger's two layers: the strain-limiting base and the chambered top."""
+
+
+def flex_solid(i: int, layer: str) -> str:
+    """Name of the flexcomp of layer ``layer`` (:data:`FLEX_LAYERS`) of flex finger ``i``."""
+    if layer not in FLEX_LAYERS:
+        raise ValueError(f"layer={layer!r} is invalid: valid values are {FLEX_LAYERS}")
+    return f"finger{i}_flex{layer}"
 
 
 def flex_base_body(i: int) -> str:
-    """Body of flex finger ``i`` that holds the flexcomp and its pinned root nodes (fixed to the finger frame)."""
-    return f"finger{i}_flexbase"
+    """Body of flex finger ``i`` that holds the flexcomps and their pinned root nodes (fixed to the finger frame)."""
+    return f"finger{i}_flexroot"
 
 
-def flex_node_body(i: int, ix: int, iy: int, iz: int) -> str:
-    """Body of interpolation node ``(ix, iy, iz)`` of flex finger ``i`` (flexcomp names them
-    ``<flex>_<ix>_<iy>_<iz>``)."""
-    return f"{flex_solid(i)}_{ix}_{iy}_{iz}"
+def flex_node_body(i: int, layer: str, ix: int, iy: int, iz: int) -> str:
+    """Body of interpolation node ``(ix, iy, iz)`` of layer ``layer`` of flex finger ``i`` (flexcomp names
+    them ``<flex>_<ix>_<iy>_<iz>``)."""
+    return f"{flex_solid(i, layer)}_{ix}_{iy}_{iz}"
 
 
-def flex_node_joint(i: int, ix: int, iy: int, iz: int, axis: str) -> str:
-    """Slide joint of node ``(ix, iy, iz)`` of flex finger ``i`` along ``axis`` (``"x"``, ``"y"`` or ``"z"``)."""
-    return f"{flex_node_body(i, ix, iy, iz)}_{axis}"
+def flex_node_joint(i: int, layer: str, ix: int, iy: int, iz: int, axis: str) -> str:
+    """Slide joint of node ``(ix, iy, iz)`` of layer ``layer`` of flex finger ``i`` along ``axis``
+    (``"x"``, ``"y"`` or ``"z"``)."""
+    return f"{flex_node_body(i, layer, ix, iy, iz)}_{axis}"
 
 
 def flex_cap_body(i: int) -> str:

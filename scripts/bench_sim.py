@@ -1,10 +1,11 @@
-"""Benchmark the two finger models while grasping: physics steps per second and real-time factor.
+"""Benchmark the finger models while grasping: physics steps per second and real-time factor.
 
-Both models run side by side in one process, interleaved over several rounds, in the lifting
-scene at RS 30 mm holding a lifted ball at 60 kPa (the state a grasping policy spends its time
-in). The ball is the LiftingBall task's 50 mm foam ball: the FEM-calibrated fingers cannot carry
-the paper's 514 g steel ball against gravity. The median over rounds is reported, with the load
-average, and a check that the default timestep gives the same quasi-static tip deflection and grasp as half of it.
+Every registered finger model (chain, rod, flex) runs side by side in one process, interleaved
+over several rounds, in the lifting scene at RS 30 mm holding a lifted ball at 60 kPa (the state a
+grasping policy spends its time in). The ball is the LiftingBall task's 50 mm foam ball: the
+FEM-calibrated fingers cannot carry the paper's 514 g steel ball against gravity. The median over
+rounds is reported, with the load average, and a check that the default timestep gives the same
+quasi-static tip deflection and grasp as half of it.
 
     python scripts/bench_sim.py --out outputs/bench_sim.json
 """

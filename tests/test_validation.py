@@ -13,6 +13,11 @@ import pytest
 from softgrip_env.cli import main
 from softgrip_env.experiments.validation import ONSET_TOL_PA, fem_onset_pa, run_validation
 
+MODELS = ("chain", "rod")
+"""The models these thresholds are asserted for. The flex model's validation is not run here: its
+0.5 kPa onset staircase runs at about 140 three-finger steps/s, about a minute per validation run
+(its numbers are in calibration/fitted/README.md)."""
+
 
 def test_the_fem_onset_of_a_force_growing_linearly_past_it_is_recovered_inside_its_bracket():
     """A contact force that grows linearly from an onset between two 5 kPa rows gives that onset back
@@ -34,7 +39,7 @@ def test_an_onset_estimate_outside_its_bracket_is_clipped_to_it():
 
 @pytest.fixture(scope="module")
 def in_sample():
-    return run_validation(in_sample=True)
+    return run_validation(in_sample=True, finger_models=MODELS)
 
 
 def test_both_fits_find_the_contact_onset_of_the_sweeps_they_were_fitted_to_within_2_5_kpa(in_sample):
@@ -48,7 +53,8 @@ def test_both_fits_find_the_contact_onset_of_the_sweeps_they_were_fitted_to_with
 
 
 def test_softgrip_validate_reports_every_shipped_validation_case_for_both_models(tmp_path, capsys):
-    assert main(["validate", "--out", str(tmp_path)]) == 0
+    models = [arg for m in MODELS for arg in ("--finger-model", m)]
+    assert main(["validate", "--out", str(tmp_path), *models]) == 0
     doc = json.loads((tmp_path / "validation.json").read_text())
     report = (tmp_path / "report.md").read_text()
     assert {(r["sweep"], r["finger_model"]) for r in doc["cases"]} == {
@@ -63,7 +69,7 @@ def test_softgrip_validate_reports_every_shipped_validation_case_for_both_models
 
 @pytest.fixture(scope="module")
 def out_of_sample():
-    result = run_validation()
+    result = run_validation(finger_models=MODELS)
     return {(r["sweep"], r["finger_model"]): r for r in result["cases"]}
 
 

@@ -25,6 +25,8 @@ def sweeps():
     return [read_sweep(paths.sweeps_dir() / name) for name in SWEEPS]
 
 
+# The flex model's fit misses the 2 % free-tip acceptance by up to 0.2 mm (its bending axis is set
+# by its layers, not fitted; calibration/fitted/README.md), so the acceptance holds for these two.
 @pytest.fixture(scope="module", params=["chain", "rod"])
 def simulated(request, sweeps):
     fm = request.param
@@ -64,7 +66,7 @@ def test_fitted_files_name_the_sweeps_they_were_fitted_to_by_hash():
 
 
 def test_build_model_without_actuation_uses_the_default_fitted_file():
-    for fm in ("chain", "rod"):
+    for fm in [fm for fm, name in DEFAULT_FITTED_FILES.items() if name is not None]:
         params = default_actuation(fm)
         m = build_model(finger_model=fm, scene="free")
         gain = m.actuator(names.pressure_actuator(0)).gainprm[:2]

@@ -14,9 +14,10 @@ from softgrip_env.cli import main
 from softgrip_env.experiments.validation import ONSET_TOL_PA, fem_onset_pa, run_validation
 
 MODELS = ("chain", "rod")
-"""The models these thresholds are asserted for. The flex model's validation is not run here: its
-0.5 kPa onset staircase runs at about 140 three-finger steps/s, about a minute per validation run
-(its numbers are in calibration/fitted/README.md)."""
+"""The models these thresholds are asserted for. The flex model is not validated here: one run of its
+cases takes about 25 s (its 0.5 kPa onset staircase at about 140 three-finger steps/s), three runs
+would add over a minute, and its tip misses the RS 33 mm threshold (0.78 against 0.40 mm; onsets and
+forces pass; calibration/fitted/README.md)."""
 
 
 def test_the_fem_onset_of_a_force_growing_linearly_past_it_is_recovered_inside_its_bracket():

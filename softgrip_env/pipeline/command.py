@@ -66,7 +66,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="change nothing; also fit the shipped fits again and compare them bit for bit (about a minute)",
+        help="change nothing; also fit the shipped fits again and compare them bit for bit (about five minutes, "
+        "most of it the flex fit)",
     )
     parser.add_argument(
         "--only",

@@ -25,7 +25,7 @@ def sweeps():
     return [read_sweep(paths.sweeps_dir() / name) for name in SWEEPS]
 
 
-# The flex model's fit misses the 2 % free-tip acceptance by up to 0.2 mm (its bending axis is set
+# The flex model's fit misses the 2 % free-tip acceptance by up to 0.21 mm (its bending axis is set
 # by its layers, not fitted; calibration/fitted/README.md), so the acceptance holds for these two.
 @pytest.fixture(scope="module", params=["chain", "rod"])
 def simulated(request, sweeps):

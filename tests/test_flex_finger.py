@@ -26,7 +26,7 @@ def test_free_flex_finger_bends_like_a_beam_of_the_stiffness_its_modulus_was_set
     """Under a linear gain and no gravity the cap turns by M Lc / EI, the clamped beam's tip angle
     under a tip couple (Euler-Bernoulli), where Lc is the flex part's length and EI the composite
     stiffness the two layers' moduli were set from. Within 5 %: the quadratic lattices (3 cells
-    along the length, one through each layer) bend to 0.967 of the beam value (measured, module
+    along the length, one through each layer) bend to 0.963 of the beam value (measured, module
     docstring), and at a 0.05 rad bend the beam's small-rotation error is below 0.1 %."""
     params = ActuationParams(finger_model="flex", moment_gain_per_rad_m3=0.0)
     m = build_model(finger_model="flex", scene="free", actuation=params)

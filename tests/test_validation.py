@@ -15,8 +15,8 @@ from softgrip_env.experiments.validation import ONSET_TOL_PA, fem_onset_pa, run_
 
 MODELS = ("chain", "rod")
 """The models these thresholds are asserted for. The flex model is not validated here: one run of its
-cases takes about 25 s (its 0.5 kPa onset staircase at about 140 three-finger steps/s), three runs
-would add over a minute, and its tip misses the RS 33 mm threshold (0.78 against 0.40 mm; onsets and
+cases takes about 28 s (its 0.5 kPa onset staircase at about 140 three-finger steps/s), three runs
+would add over a minute, and its tip misses the RS 33 mm threshold (0.74 against 0.40 mm; onsets and
 forces pass; calibration/fitted/README.md)."""
 
 

@@ -19,13 +19,15 @@ Strain-limiting layer: a stiffer base
 -------------------------------------
 A PneuNet bends about its base: the rib gaps cut the top down to the base, so the top carries
 almost no axial load. The base layer's Young's modulus is :data:`BASE_MODULUS_RATIO` times the
-top's, which puts the bending axis :func:`neutral_axis_depth_m` below the inner face (2.98 mm for
-the default finger; an infinite ratio would put it at the base's mid-plane, 2.5 mm). Two other
-ways were measured and dropped:
+top's, which puts the bending axis :func:`neutral_axis_depth_m` below the inner face (2.55 mm for
+the default finger; an infinite ratio would put it at the base's mid-plane, 2.5 mm), and leaves
+the base near the material's own modulus (``calibration/fitted/README.md``). Two other ways were
+measured and dropped:
 
 * one homogeneous box bends about its centroid, so the tip's centre moves on the neutral axis:
   fitted to the four shipped sweeps its free tip ``dz`` rose where the FEM's falls, errors up to
-  6.4 mm (``dx`` 3.4 mm), objective 2964 against the chain's 10.5;
+  6.4 mm (``dx`` 3.4 mm), objective 2964 against the chain's 10.5 (the two layers: 66 at a
+  modulus ratio of 100, 49 at 1000);
 * holding the inner face's centre line at its rest length (a spatial tendon through its nodes
   with a stiff tendon equality) bent the box about that face (0.99 of the beam value), but the
   strap carries the compression that balances the box's tension, and a compressed tendon through
@@ -58,7 +60,7 @@ the fitted quantity ``ActuationParams.bending_stiffness_n_m2`` like the other mo
 layers' composite flexural rigidity about their neutral axis, ``EI = W (E_b I_b + E_t I_t)``
 (second moments about that axis), gives ``E_t`` and ``E_b = BASE_MODULUS_RATIO E_t``
 (:func:`youngs_moduli_pa`; :func:`youngs_modulus_scales` divides them by ``E0``; measured: the
-free flex bends to 0.967 of this beam value at 5 kPa, tests/test_flex_finger.py). The Poisson
+free flex bends to 0.963 of this beam value at 5 kPa, tests/test_flex_finger.py). The Poisson
 ratio is :data:`FLEX_POISSON_RATIO`, not the material's 0.49: MuJoCo's St Venant-Kirchhoff flex
 locks volumetrically towards 0.5 (its docs keep 3D flexes at or below 0.45), and measured here
 0.45 makes the free bend 8 % stiffer than 0.3 and slows the step by half, while a beam's bending
@@ -79,7 +81,10 @@ the dof spacing under contact at or below half the contact radius (the ball's 25
 cells along the 56 mm bending part meet (9.3 mm between nodes) and 2 do not. Hence quadratic
 1 x 1 x 3 in each layer: 2 x 63 nodes, of which 75 are free (the base's 45 and the top's 30 of
 its own): 225 dofs plus the cap's 6 per finger. The vertex grids (collision and render meshes)
-are the node lattices. ``scripts/bench_sim.py`` reports the speed beside the chain and the rod.
+are the node lattices. ``scripts/bench_sim.py`` reports the speed beside the chain and the rod:
+measured on the shared 2-core machine, three flex fingers holding the ball ran 149 steps/s (1.5x
+real time at the 10 ms step, 33 contacts) and two free fingers 421 steps/s, against 36,700 and
+6,600 steps/s for the chain and the rod holding the ball.
 
 The layers' moduli are compiled into their cell stiffness: a new stiffness needs a new build
 (``stiffness_in_compiled_model = False``).
@@ -122,9 +127,11 @@ NODES = tuple(ORDER * c + 1 for c in CELL_COUNT)
 FLEX_POISSON_RATIO = 0.3
 """Poisson ratio of the flex layers (dimensionless; module docstring: why not the material's 0.49)."""
 
-BASE_MODULUS_RATIO = 100.0
-"""Young's modulus of the base layer over the top layer's (dimensionless; module docstring). Stable
-under seeded random 0-60 kPa steps at 10 ms for ratios 10 to 100 (measured on one finger)."""
+BASE_MODULUS_RATIO = 1000.0
+"""Young's modulus of the base layer over the top layer's (dimensionless; module docstring). Fitted
+to the free sweep alone (three fields), a ratio of 100 left tip errors of 0.34 mm (dx) and 0.58 mm
+(dz), 1000 left 0.26 and 0.29 mm (the 2 % tolerance is 0.53 mm). One finger stayed stable under
+seeded random 0-60 kPa steps at 10 ms for ratios 10 to 1000."""
 
 FLEX_RADIUS_M = 0.0005
 """Collision radius of the flex's elements (m): a thin skin, so contact starts at the outer surface."""

@@ -7,13 +7,15 @@ The finger's bending part, from the root (``s = 0``) to the start of its solid d
 made of two 3D ``flexcomp`` layers with quadratic interpolated dofs, each on a lattice of
 :data:`CELL_COUNT` cells (``2 c + 1`` nodes per axis): the strain-limiting base (the inner
 ``base_thickness_m``) and the chambered top above it. The two lattices share their interface
-nodes (the top layer's bottom node layer is the base layer's top node layer), so the layers are
+nodes (the top layer's inner node layer is the base layer's outer one), so the layers are
 bonded without any constraint. Their root node layers are pinned to the finger frame; their
 tip-end node layers are carried by a rigid cap body, the finger's solid distal cap, which has a
 full rigid-body motion (three slides, the bend hinge about -y, hinges about x and z). The cap
 carries the distal cap's ribbed mesh, a collision box over the section like the chain's last
 link, and the tip site on the tip material point, so they follow the tip's rotation. The flexes
-themselves are the contact surface of the bending part.
+themselves are the contact surface of the bending part. The cap's flat inner face is only 3.3 mm
+long (the arched end starts there), so the builder refuses the shipped fingertip pads on this model
+(a pad needs a flat face twice its radius, :mod:`softgrip_env.mjcf.fingertip_pad`).
 
 Strain-limiting layer: a stiffer base
 -------------------------------------

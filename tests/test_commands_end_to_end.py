@@ -18,7 +18,8 @@ from softgrip_env import paths
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import SweepCase, SweepSimulator
 from softgrip_env.cli import main
-from softgrip_env.mjcf.actuation import load_actuation_file
+from softgrip_env.mjcf.actuation import FINGER_MODELS, load_actuation_file
+from softgrip_env.mjcf.builder import SCENES
 
 SWEEPS = ("free.csv", "ball_rs30.csv", "ball_rs35.csv", "ball_rs40.csv")
 FEM_ONSET_KPA = {"30": 20.0, "35": 35.0, "40": 45.0}
@@ -80,7 +81,8 @@ def test_softgrip_build_assets_regenerates_the_checked_in_models_and_meshes(tmp_
     shipped = paths.assets_dir() / "softgrip"
     scenes = sorted(p.name for p in tmp_path.glob("*.xml"))
     meshes = sorted(p.name for p in (tmp_path / "meshes").iterdir())
-    assert scenes == sorted(p.name for p in shipped.glob("*.xml")) and len(scenes) == 8  # 4 scenes x 2 models
+    expected = sorted(f"{scene}_{fm}.xml" for scene in SCENES for fm in FINGER_MODELS)  # every scene x model
+    assert scenes == sorted(p.name for p in shipped.glob("*.xml")) == expected
     assert meshes == sorted(p.name for p in (shipped / "meshes").iterdir())
     fields = ("body_pos", "body_mass", "geom_size", "jnt_stiffness", "dof_damping", "actuator_gainprm", "flex_vert")
     for name in scenes:

@@ -1,7 +1,7 @@
 """The 3D flex finger (softgrip_env.mjcf.finger_models.flex): what it adds to the generic finger-model
 tests (tests/test_finger_models.py), which it passes as well.
 
-Cost: about 4 s in all (three-finger scenes at about 300 steps/s on one core).
+Cost: about 4 s in all (three-finger flex scenes run 150-400 steps/s on one core).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import softgrip_env  # noqa: F401  (registers the tasks)
+from softgrip_env.calibration.fingertip_pad_files import load_fitted_pad
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.actuation import ActuationParams
@@ -65,6 +66,18 @@ def test_a_ball_pressed_on_the_flex_is_that_fingers_contact():
     sensed = q.net_contact_forces_n(d.sensordata)
     assert forces[0] > 0.0 and sensed[0] > 0.0
     assert forces[1:].tolist() == [0.0, 0.0] and sensed[1:].tolist() == [0.0, 0.0]
+
+
+def test_the_flex_cap_refuses_a_fingertip_pad_wider_than_its_flat_face():
+    """The cap's flat inner face ends where the arched end begins, 3.3 mm past the flex part: the
+    builder refuses the shipped 10 kPa pad (radius 3.75 mm) by name instead of hanging it over the
+    arch."""
+    finger = FingerGeometry()
+    flat_m = float(finger.tip_end_s_m(0.0)) - flex.bending_length_m(finger)
+    pad = load_fitted_pad(10e3)
+    assert pad.radius_m > flat_m / 2
+    with pytest.raises(ValueError, match=r"radius_m=.* is invalid: valid range is \(0, "):
+        build_model(finger_model="flex", scene="free", fingertip_pad=pad)
 
 
 @pytest.mark.parametrize("env_id", ["SoftGrip/StaticBall-v0", "SoftGrip/LiftingBall-v0"])

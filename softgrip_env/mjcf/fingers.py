@@ -98,6 +98,51 @@ def collision_geom_attrs(params: ActuationParams) -> dict:
     )
 
 
+def add_tip_cap_and_drive(
+    spec: mujoco.MjSpec,
+    cap_body: mujoco.MjsBody,
+    i: int,
+    finger: FingerGeometry,
+    params: ActuationParams,
+    *,
+    box_name: str,
+    box_length_m: float,
+    box_x_m: float,
+    visual_name: str,
+    mesh_name: str,
+    origin_m: np.ndarray,
+) -> None:
+    """The rigid tip cap of a soft-bodied finger (the rod's and the flex's) and the finger's drive.
+
+    On ``cap_body``: a collision box that spans the finger's section like the chain's last link (so the
+    tip block, not only the soft body, meets the object), ``box_length_m`` long, its inner face at
+    ``box_x_m - H/2`` and its base at the cap frame; and the cap's visual mesh ``mesh_name``, placed at
+    ``-origin_m``. Then finger ``i``'s bend tendon on its hinge 0 (the cap's bend: its length is the tip
+    angle) and its pressure actuator on that tendon.
+    """
+    cap_body.add_geom(
+        name=box_name,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[finger.height_m / 2, finger.width_m / 2, box_length_m / 2],
+        pos=[box_x_m - finger.height_m / 2, 0, -box_length_m / 2],
+        **collision_geom_attrs(params),
+    )
+    cap_body.add_geom(
+        name=visual_name,
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=mesh_name,
+        pos=-origin_m,
+        contype=0,
+        conaffinity=0,
+        group=1,
+        density=0,
+        material="silicone",
+    )
+    tendon = spec.add_tendon(name=names.bend_tendon(i))
+    tendon.wrap_joint(names.hinge(i, 0), 1.0)
+    add_pressure_actuator(spec, i, params)
+
+
 def add_pressure_actuator(spec: mujoco.MjSpec, i: int, params: ActuationParams) -> None:
     """One ``general`` actuator on finger ``i``'s bend tendon: ctrl = chamber pressure (Pa).
 

@@ -111,8 +111,7 @@ from softgrip_env.mjcf.fingers import (
     FINGER_CONAFFINITY,
     FINGER_CONTYPE,
     SILICONE_DENSITY_KG_M3,
-    add_pressure_actuator,
-    collision_geom_attrs,
+    add_tip_cap_and_drive,
 )
 
 if TYPE_CHECKING:  # annotations only: ActuationParams checks model names against the registry
@@ -356,27 +355,10 @@ def add_flex_finger(
     cap_body = spec.body(names.flex_cap_body(i))
     # the cap's collision box spans the section like the chain's last link
     s_len = float(g.tip_end_s_m(0.0)) - lc
-    cap_body.add_geom(
-        name=names.link_geom(i, N_SEGMENTS - 1),
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[g.height_m / 2, g.width_m / 2, s_len / 2],
-        pos=[-g.height_m / 2, 0, -s_len / 2],
-        **collision_geom_attrs(params),
-    )
-    cap_body.add_geom(
-        name=names.flex_cap_visual(i),
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=names.FLEX_CAP_MESH,
-        pos=-origin,
-        contype=0,
-        conaffinity=0,
-        group=1,
-        density=0,
-        material="silicone",
-    )
-    bend = spec.add_tendon(name=names.bend_tendon(i))
-    bend.wrap_joint(names.hinge(i, 0), 1.0)
-    add_pressure_actuator(spec, i, params)
+    add_tip_cap_and_drive(
+        spec, cap_body, i, g, params, box_name=names.link_geom(i, N_SEGMENTS - 1), box_length_m=s_len,
+        box_x_m=0.0, visual_name=names.flex_cap_visual(i), mesh_name=names.FLEX_CAP_MESH, origin_m=origin,
+    )  # fmt: skip
 
 
 class FlexFinger(FingerModel):

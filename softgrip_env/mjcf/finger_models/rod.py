@@ -30,8 +30,7 @@ from softgrip_env.mjcf.fingers import (
     FINGER_CONAFFINITY,
     FINGER_CONTYPE,
     SILICONE_DENSITY_KG_M3,
-    add_pressure_actuator,
-    collision_geom_attrs,
+    add_tip_cap_and_drive,
     link_slices,
     max_n_links,
 )
@@ -185,27 +184,11 @@ def add_rod_finger(
     # the cap's collision box spans the finger's section like the chain's last link, so the tip
     # block, not only the thin rod, meets the object
     s_len = float(g.tip_end_s_m(0.0)) - (g.length_m - edge)
-    spec.body(names.rod_cap_body(i)).add_geom(
-        name=names.link_geom(i, n_edges - 1),
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[g.height_m / 2, g.width_m / 2, s_len / 2],
-        pos=[a - g.height_m / 2, 0, -s_len / 2],
-        **collision_geom_attrs(params),
-    )
-    spec.body(names.rod_cap_body(i)).add_geom(
-        name=names.rod_cap_visual(i),
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=names.ROD_CAP_MESH,
-        pos=-origin,
-        contype=0,
-        conaffinity=0,
-        group=1,
-        density=0,
-        material="silicone",
-    )
-    tendon = spec.add_tendon(name=names.bend_tendon(i))
-    tendon.wrap_joint(names.hinge(i, 0), 1.0)
-    add_pressure_actuator(spec, i, params)
+    add_tip_cap_and_drive(
+        spec, spec.body(names.rod_cap_body(i)), i, g, params, box_name=names.link_geom(i, n_edges - 1),
+        box_length_m=s_len, box_x_m=a, visual_name=names.rod_cap_visual(i), mesh_name=names.ROD_CAP_MESH,
+        origin_m=origin,
+    )  # fmt: skip
 
 
 class RodFinger(FingerModel):

@@ -26,7 +26,10 @@ def saturating_ramp(value: float, full_at: float) -> float:
     """
     if not full_at > 0.0:
         raise ValueError(f"full_at={full_at!r} is invalid: it must be > 0")
-    return min(max(value / full_at, 0.0), 1.0)
+    # min(max(x, 0.0), 1.0) for every float (NaN and -0.0 included), without the two calls (a per-step cost)
+    x = value / full_at
+    x = 0.0 if x < 0.0 else x
+    return 1.0 if x > 1.0 else x
 
 
 def balanced_grip(forces_n: Sequence[float] | np.ndarray, target_force_n: float) -> float:

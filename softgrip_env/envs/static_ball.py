@@ -48,22 +48,29 @@ class _StressEvaluator:
             for feature, c in zip(FEATURES[q], surrogates.coefficients[q], strict=True):
                 coef[j, _SURROGATE_FEATURES.index(feature)] = c
         self._coef: list[tuple[float, float, float, float]] = [(a, b, c, d) for a, b, c, d in coef.tolist()]
+        self._slices: dict[int, list[tuple[str, slice]]] = {}  # per finger count: each quantity's part of the values
 
     def items(self, pressure_pa: np.ndarray | list[float], force_n: np.ndarray | list[float]) -> dict[str, np.ndarray]:
         """``{quantity: stresses (Pa) per finger}`` for each finger's chamber pressure (Pa) and contact
-        force (N) (arrays or Python floats), the stresses clipped at zero. The values are the rows of one
-        new array: one allocation for all quantities (the per-array cost is most of the work here)."""
+        force (N) (arrays or Python floats), the stresses clipped at zero. The values are consecutive
+        slices of one new array: one allocation for all quantities, which is most of the cost here
+        (a step's in-loop cost: slices 2.6 us, iterating the rows of a reshaped array 4.2 us)."""
         p = pressure_pa.tolist() if isinstance(pressure_pa, np.ndarray) else pressure_pa
         f = force_n.tolist() if isinstance(force_n, np.ndarray) else force_n
         features = [(a, a * a, b, b * a) for a, b in zip(p, f, strict=True)]  # p, p^2, F, F p per finger
+        # ``0.0 if v < 0.0 else v`` is ``max(v, 0.0)`` for every float (NaN and -0.0 included), without a call
         values = np.array(
             [
-                max(c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3, 0.0)
+                0.0 if (v := c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3) < 0.0 else v
                 for c0, c1, c2, c3 in self._coef
                 for x0, x1, x2, x3 in features
             ]
         )
-        return dict(zip(self.keys, values.reshape(len(self._coef), len(features)), strict=True))  # its rows
+        n = len(features)
+        slices = self._slices.get(n)
+        if slices is None:
+            slices = self._slices[n] = [(key, slice(j * n, (j + 1) * n)) for j, key in enumerate(self.keys)]
+        return {key: values[part] for key, part in slices}
 
     def arrays(self, pressure_pa: np.ndarray, force_n: np.ndarray) -> dict[str, np.ndarray]:
         """The same stresses (Pa) for arrays of pressures (Pa) and forces (N) of any equal shape."""

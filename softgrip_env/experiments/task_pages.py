@@ -139,7 +139,8 @@ def task_section(env_id: str, episodes: int = EPISODES, trained: Mapping[str, An
             f"{run['evaluation']['successes']} / {n}" if getattr(u, "DEFINES_SUCCESS", False) else "no success rule"
         )
         curve = run["model_file"].removesuffix(".zip") + ".png"
-        label = f"trained: {algo.upper()}, {run['timesteps']} steps, seed {run['seed']} ([curve](baselines/{curve}))"
+        name = algo.upper() + ("+HER" if "her_future_goals" in run["hyperparameters"] else "")
+        label = f"trained: {name}, {run['timesteps']} steps, seed {run['seed']} ([curve](baselines/{curve}))"
         lines.append(f"| {label} | {statistics.fmean(rets):.2f} | {min(rets):.2f} | {max(rets):.2f} | {successes} |")
     if not trained:
         lines += ["", "No trained baseline ships for this task yet (`scripts/train_baselines.py` trains one)."]

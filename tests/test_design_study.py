@@ -280,7 +280,8 @@ class TestLocalRay:
     def test_killed_worker_task_is_retried_and_the_study_completes(self, sequential, tmp_path):
         """From an empty cache on Ray, the first try of one FEM sweep kills its worker; Ray runs the
         task again (max_retries), the study completes with every stage computed, and the table is
-        the sequential one (the FEM sweeps now solved in the Ray workers too)."""
+        the sequential one (the FEM sweeps now solved in the Ray workers too). A rerun over that
+        cache recomputes nothing: what the interrupted study finished was cached whole."""
         seq, _ = sequential
         markers = tmp_path / "markers"
         markers.mkdir()
@@ -291,6 +292,12 @@ class TestLocalRay:
         assert len(tries) == 2 and tries[0] != tries[1], tries  # killed once, then run by a new worker
         assert result.stages["sweep"]["computed"] == N_SWEEPS
         assert result.rows == seq.rows
+        cache = DiskCache(tmp_path / "cache")
+        again = run_study(CONFIG, SequentialEngine(progress=False), cache)
+        for stage in ("sweep", "fit", "evaluate"):
+            assert again.stages[stage]["computed"] == 0, again.stages
+        assert sum(cache.writes.values()) == 0
+        assert again.rows == seq.rows
 
 
 def test_two_node_cluster_gives_the_sequential_table(sequential, tmp_path):

@@ -178,12 +178,13 @@ def test_lift_summary_holds_the_papers_quantities_as_finite_numbers_for_both_loa
     assert _finite_number(g["grip_friction_capacity_n"]) and g["grip_friction_capacity_n"] >= 0.0
 
 
-def test_lift_weight_uses_the_models_gravity(lift_pair):
-    """The ball's weight in the gravity run is its mass times the norm of the model's gravity vector
-    (9.81 m/s^2 in the built model); 1e-12 relative: the same product in floating point."""
+def test_lift_weight_is_the_steel_balls_weight(lift_pair):
+    """The ball's weight in the gravity run is that of a 50 mm solid steel ball (7850 kg/m^3, the
+    paper's ball) under 9.81 m/s^2: rho 4/3 pi r^3 g = 5.04 N, from the closed form, not from the model.
+    1e-9 relative: MuJoCo computes the sphere's volume and mass in its own floating-point order."""
     _paper, with_gravity = lift_pair
-    assert with_gravity.gravity_m_s2 == pytest.approx(9.81, rel=1e-12)
-    assert with_gravity.summary["ball_weight_n"] == pytest.approx(with_gravity.ball_mass_kg * 9.81, rel=1e-12)
+    steel_ball_weight_n = 7850.0 * 4.0 / 3.0 * math.pi * 0.025**3 * 9.81
+    assert with_gravity.summary["ball_weight_n"] == pytest.approx(steel_ball_weight_n, rel=1e-9)
 
 
 def test_lift_stresses_are_the_surrogates_at_the_net_contact_force(lift_pair):

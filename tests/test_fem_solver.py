@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from softgrip_env import units
 from softgrip_env.fem import checkpoint
 from softgrip_env.fem.linear_solvers import make_linear_solver
 from softgrip_env.fem.mesh import build_finger_mesh
@@ -278,8 +277,9 @@ def test_invalid_sweep_configuration_raises_value_error_naming_the_parameter(kwa
 
 
 def test_default_pressures_are_the_papers_twelve_steps():
-    """5 to 60 kPa in 5 kPa steps (Jo & Ngu 2024)."""
-    assert DEFAULT_PRESSURES_PA == tuple(p * units.KPA for p in range(5, 61, 5))
+    """The paper's pressure steps, as it lists them (Jo & Ngu 2024: 5 to 60 kPa in 5 kPa steps), in Pa."""
+    papers_steps_pa = (5e3, 10e3, 15e3, 20e3, 25e3, 30e3, 35e3, 40e3, 45e3, 50e3, 55e3, 60e3)
+    assert DEFAULT_PRESSURES_PA == papers_steps_pa
 
 
 def test_solver_and_thread_environment_variables_are_validated_under_their_own_names(monkeypatch):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -205,10 +206,13 @@ def test_higher_initial_pressure_gives_a_stiffer_pad():
 
 
 def test_shipped_files_are_named_by_their_initial_pressure():
-    """Each shipped file holds the pad for the pressure in its name."""
+    """Each shipped file holds the pad for the pressure written in its name (kPa, read back from the name)."""
     for p1 in SHIPPED_INITIAL_PRESSURES_PA:
+        name = fitted_pad_path(p1).name
+        match = re.fullmatch(r"fingertip_pad_(\d+(?:\.\d+)?)kpa\.json", name)
+        assert match is not None, name
+        assert float(match.group(1)) * 1e3 == pytest.approx(p1, rel=1e-12)  # the name's kPa, in Pa
         assert load_fitted_pad(p1).initial_pressure_pa == p1
-        assert fitted_pad_path(p1).name == fitted_pad_name(p1)
 
 
 _GOOD = {

@@ -122,12 +122,12 @@ def test_observation_structure_adds_up_to_the_observation_box_and_is_documented(
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_reward_terms_are_documented_with_their_default_weights_and_signs(env_id):
     """The class docstring's Rewards section names every term of ``DEFAULT_REWARD_WEIGHTS`` with its
-    weight, and marks exactly the ``_cost_<term>`` ones as costs."""
+    weight, and marks exactly the terms that ``REWARD_TERMS`` declares as costs."""
     u = gym.make(env_id).unwrapped
     doc = type(u).__doc__
     section = doc.split("## Rewards", 1)[1].split("\n    ## ", 1)[0]
     for term, weight in type(u).DEFAULT_REWARD_WEIGHTS.items():
-        cost = hasattr(u, f"_cost_{term}")
+        cost = type(u).REWARD_TERMS[term].sign < 0
         w = f"(?:{re.escape(repr(weight))}|{weight:g})"
         pattern = rf"`{term}` \((cost, )?(weight )?{w}\)"
         match = re.search(pattern, section) or re.search(rf"the `{term}` cost \({w}\)", section)
@@ -782,3 +782,14 @@ def test_object_height_of_the_lifting_task_agrees_with_the_queries_for_the_ball(
         obs, _, _, _, info = env.step(policy(obs, k))
         assert info["object_height_m"] == pytest.approx(u.queries.object_height_above_plate_m(u.data), abs=1e-12)
     assert info["object_height_m"] > 0.01
+
+
+def test_a_task_whose_reward_terms_and_default_weights_disagree_is_refused_when_defined():
+    """``REWARD_TERMS`` and ``DEFAULT_REWARD_WEIGHTS`` must name the same terms: a class that adds a
+    weight without a term (or the reverse) fails as it is defined, naming both sets."""
+    from softgrip_env.envs.static_ball import StaticBallEnv
+
+    with pytest.raises(TypeError, match=r"REWARD_TERMS \['grip', 'pressure'\] and DEFAULT_REWARD_WEIGHTS"):
+
+        class _Extra(StaticBallEnv):
+            DEFAULT_REWARD_WEIGHTS = {**StaticBallEnv.DEFAULT_REWARD_WEIGHTS, "spin": 1.0}

@@ -141,13 +141,36 @@ MAX_RENDER_SIZE_PX = (1280, 720)
 """Largest frame (width, height) in pixels: the offscreen buffer the builder allocates."""
 
 
+@dataclass(frozen=True)
+class RewardTerm:
+    """One term of a task's reward, declared in the task's ``REWARD_TERMS`` mapping (term name -> term).
+
+    Attributes:
+        sign: +1 for a reward, -1 for a cost (the weighted value in ``info["reward_<term>"]`` carries it).
+        value: the unweighted value (dimensionless) at the observed instant, as a function of the env
+            (a class function, not a bound method: a bound method in an attribute of the env would
+            make a reference cycle).
+    """
+
+    sign: float
+    value: Callable[[Any], float]
+
+    @classmethod
+    def reward(cls, value: Callable[[Any], float]) -> RewardTerm:
+        return cls(1.0, value)
+
+    @classmethod
+    def cost(cls, value: Callable[[Any], float]) -> RewardTerm:
+        return cls(-1.0, value)
+
+
 class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     """Base of the SoftGrip tasks: one gripper scene, pressure actions, a flat SI observation.
 
-    Subclasses set ``SCENE``, ``HAS_LIFT`` and ``DEFAULT_REWARD_WEIGHTS``, define their reward
-    terms as methods ``_reward_<term>()`` / ``_cost_<term>()`` returning unweighted values, and
-    override the hooks ``_edit_spec``, ``_reset_task``, ``_after_physics``, ``_task_info`` and
-    ``_terminated``. The user manual of each task is its class docstring.
+    Subclasses set ``SCENE``, ``HAS_LIFT``, ``DEFAULT_REWARD_WEIGHTS`` and ``REWARD_TERMS`` (the same
+    term names: each term's sign and unweighted value, :class:`RewardTerm`), and override the hooks
+    ``_edit_spec``, ``_reset_task``, ``_after_physics``, ``_task_info`` and ``_terminated``. The user
+    manual of each task is its class docstring.
 
     Args:
         finger_model: a registered finger model (``softgrip_env.mjcf.finger_models.registry.names()``,
@@ -189,6 +212,17 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
     SCENE: ClassVar[str] = "static_ball"
     HAS_LIFT: ClassVar[bool] = False
     DEFAULT_REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
+    REWARD_TERMS: ClassVar[Mapping[str, RewardTerm]] = {}
+    """The task's reward terms by name, in the order they are summed; the same names as
+    ``DEFAULT_REWARD_WEIGHTS`` (checked when the class is made)."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if set(cls.REWARD_TERMS) != set(cls.DEFAULT_REWARD_WEIGHTS):
+            raise TypeError(
+                f"{cls.__name__}.REWARD_TERMS {sorted(cls.REWARD_TERMS)} and DEFAULT_REWARD_WEIGHTS "
+                f"{sorted(cls.DEFAULT_REWARD_WEIGHTS)} must name the same terms"
+            )
 
     def __init__(
         self,
@@ -545,15 +579,9 @@ class SoftGripEnv(gym.Env[np.ndarray, np.ndarray]):
         return weights
 
     def _term_method(self, term: str) -> tuple[Callable[[Any], float], float]:
-        # the class's functions, not bound methods: a bound method in an attribute of the env would make a
-        # reference cycle, so a closed env would wait for the cyclic garbage collector (several MB each)
-        reward = getattr(type(self), f"_reward_{term}", None)
-        cost = getattr(type(self), f"_cost_{term}", None)
-        if reward is not None and cost is None:
-            return reward, 1.0
-        if cost is not None and reward is None:
-            return cost, -1.0
-        raise TypeError(f"{type(self).__name__} must define exactly one of _reward_{term} and _cost_{term}")
+        """``(unweighted value function, sign)`` of reward term ``term`` (from ``REWARD_TERMS``)."""
+        declared = type(self).REWARD_TERMS[term]
+        return declared.value, declared.sign
 
     def split_observation(self, observation: np.ndarray) -> dict[str, np.ndarray]:
         """The named parts of a flat observation (views into it), as in ``observation_structure``."""

@@ -11,7 +11,7 @@ import mujoco
 
 from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
-from softgrip_env.envs.base import SoftGripEnv
+from softgrip_env.envs.base import RewardTerm, SoftGripEnv
 from softgrip_env.envs.objects import SPHERE_GEOM_TYPE, lowest_point_below_centre_m
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
@@ -318,6 +318,13 @@ class LiftingBallEnv(SoftGripEnv):
 
     def _cost_pressure(self) -> float:
         return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
+
+    REWARD_TERMS: ClassVar[Mapping[str, RewardTerm]] = {
+        "grip": RewardTerm.reward(_reward_grip),
+        "lift": RewardTerm.reward(_reward_lift),
+        "held": RewardTerm.reward(_reward_held),
+        "pressure": RewardTerm.cost(_cost_pressure),
+    }
 
 
 def _check_number(label: str, value: Any, unit: str) -> None:

@@ -9,7 +9,7 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from softgrip_env.envs.base import OBSERVATION_TERMS
+from softgrip_env.envs.base import OBSERVATION_TERMS, RewardTerm
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 from softgrip_env.envs.task_docs import with_observation_table
 
@@ -221,6 +221,11 @@ class PickPlaceEnv(NearLimitGraspEnv):
 
     def _reward_reached(self) -> float:
         return float(self._goal_term("reached", np.float64(self._distance_m)))
+
+    REWARD_TERMS: ClassVar[Mapping[str, RewardTerm]] = {
+        "distance": RewardTerm.cost(_cost_distance),
+        "reached": RewardTerm.reward(_reward_reached),
+    }
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "GOAL_TOLERANCE_M", "PickPlaceEnv", "goal_distance_m"]

@@ -11,7 +11,7 @@ import numpy as np
 from softgrip_env.calibration.surrogates import FEATURES, StressSurrogates, surrogates_for
 from softgrip_env.checks import is_real
 from softgrip_env.envs import rewards
-from softgrip_env.envs.base import SoftGripEnv
+from softgrip_env.envs.base import RewardTerm, SoftGripEnv
 
 DEFAULT_REWARD_WEIGHTS: Mapping[str, float] = {"grip": 1.0, "pressure": 0.5}
 """Weights of the StaticBall reward terms (dimensionless)."""
@@ -268,6 +268,11 @@ class StaticBallEnv(SoftGripEnv):
 
     def _cost_pressure(self) -> float:
         return rewards.mean_pressure_fraction(self._p_cmd_values, self.max_pressure_pa)
+
+    REWARD_TERMS: ClassVar[Mapping[str, RewardTerm]] = {
+        "grip": RewardTerm.reward(_reward_grip),
+        "pressure": RewardTerm.cost(_cost_pressure),
+    }
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "StaticBallEnv", "surrogates_for"]

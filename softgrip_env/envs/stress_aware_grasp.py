@@ -10,7 +10,7 @@ import numpy as np
 
 from softgrip_env.calibration.surrogates import StressSurrogates, surrogates_for
 from softgrip_env.envs import rewards
-from softgrip_env.envs.base import OBSERVATION_TERMS, TASK_OBSERVATION_TERMS, ObservationTerm
+from softgrip_env.envs.base import OBSERVATION_TERMS, TASK_OBSERVATION_TERMS, ObservationTerm, RewardTerm
 from softgrip_env.envs.lifting_ball import DEFAULT_REWARD_WEIGHTS as LIFT_REWARD_WEIGHTS
 from softgrip_env.envs.near_limit import NearLimitGraspEnv, check_range
 from softgrip_env.envs.static_ball import _StressEvaluator
@@ -188,6 +188,11 @@ class StressAwareGraspEnv(NearLimitGraspEnv):
     # ------------------------------------------------------------------ reward terms (unweighted)
     def _cost_overstress(self) -> float:
         return rewards.saturating_ramp(float(self._o_stress.max()) - 1.0, 1.0)
+
+    REWARD_TERMS: ClassVar[Mapping[str, RewardTerm]] = {
+        **NearLimitGraspEnv.REWARD_TERMS,
+        "overstress": RewardTerm.cost(_cost_overstress),
+    }
 
 
 __all__ = ["DEFAULT_REWARD_WEIGHTS", "StressAwareGraspEnv"]

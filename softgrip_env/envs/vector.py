@@ -125,8 +125,9 @@ def _keep(dst: np.ndarray, src: np.ndarray, rows: np.ndarray | None) -> None:
 class SoftGripVectorEnv(VectorEnv):
     """N worlds of one SoftGrip task in one ``mujoco.batch.Batch`` (module docstring).
 
-    Subclasses set ``TASK`` (the single task class) and give each of its reward terms an array
-    method ``_vreward_<term>()`` or ``_vcost_<term>()`` (unweighted, one value per world).
+    Subclasses set ``TASK`` (the single task class) and declare in ``VECTOR_REWARD_TERMS`` an array
+    function for each of its reward terms (unweighted, one value per world; the sign and the weight
+    are the single task's).
 
     Args:
         num_envs: number of worlds (dimensionless count, >= 1).
@@ -246,15 +247,15 @@ class SoftGripVectorEnv(VectorEnv):
     def _init_task_arrays(self) -> None:
         """Hook: the task's per-world arrays (the single task's episode variables, one per world)."""
 
-    def _resolve_terms(self, p: SoftGripEnv) -> list[tuple[str, float, Callable[[], np.ndarray]]]:
-        """``(info key, sign x weight, array method)`` of every reward term, in the single task's order."""
+    def _resolve_terms(self, p: SoftGripEnv) -> list[tuple[str, float, Callable[[Any], np.ndarray]]]:
+        """``(info key, sign x weight, array function)`` of every reward term, in the single task's order."""
         terms = []
         for key, weight, sign, _fn in p._terms:
             term = key.removeprefix("reward_")
-            method = getattr(self, ("_vreward_" if sign > 0 else "_vcost_") + term, None)
-            if method is None:
-                raise TypeError(f"{type(self).__name__} has no array method for the reward term {term!r}")
-            terms.append((key, sign * weight, method))
+            fn = type(self).VECTOR_REWARD_TERMS.get(term)
+            if fn is None:
+                raise TypeError(f"{type(self).__name__}.VECTOR_REWARD_TERMS has no array function for {term!r}")
+            terms.append((key, sign * weight, fn))
         return terms
 
     # ------------------------------------------------------------------ Gymnasium API
@@ -589,8 +590,8 @@ class SoftGripVectorEnv(VectorEnv):
             self._commit_task(rows)
         info = self._step_info()
         reward = np.zeros(self.num_envs)
-        for key, factor, method in self._terms:
-            value = factor * method()
+        for key, factor, fn in self._terms:
+            value = factor * fn(self)
             info[key] = value
             reward = reward + value
         term = self._terminated()
@@ -639,6 +640,12 @@ class SoftGripVectorEnv(VectorEnv):
 
     def _vcost_pressure(self) -> np.ndarray:
         return _row_sum(self._p_cmd_pa) / (self.n_fingers * self.max_pressure_pa)
+
+    VECTOR_REWARD_TERMS: ClassVar[Mapping[str, Callable[[Any], np.ndarray]]] = {
+        "grip": _vreward_grip,
+        "pressure": _vcost_pressure,
+    }
+    """Term name -> array function of the terms the tasks share."""
 
     def _target_force_n(self) -> np.ndarray | float:
         return float(self.worlds[0].target_force_n)  # type: ignore[attr-defined]
@@ -757,6 +764,12 @@ class LiftingBallVectorEnv(SoftGripVectorEnv):
 
     def _vreward_held(self) -> np.ndarray:
         return np.where(self._success(), 1.0, 0.0)
+
+    VECTOR_REWARD_TERMS: ClassVar[Mapping[str, Callable[[Any], np.ndarray]]] = {
+        **SoftGripVectorEnv.VECTOR_REWARD_TERMS,
+        "lift": _vreward_lift,
+        "held": _vreward_held,
+    }
 
     def _terminated(self) -> np.ndarray:
         xy = self._cur[self._pos_field][:, self._frame_index, :2]

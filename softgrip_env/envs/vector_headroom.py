@@ -32,8 +32,8 @@ the steps that reset worlds out of its ratio to the raw physics and reports the 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -118,6 +118,11 @@ class PickPlaceVectorEnv(GraspVectorEnv):
     def _vreward_reached(self) -> np.ndarray:
         return PickPlaceEnv._goal_term("reached", self._distance_new)
 
+    VECTOR_REWARD_TERMS: ClassVar[Mapping[str, Callable[[Any], np.ndarray]]] = {
+        "distance": _vcost_distance,
+        "reached": _vreward_reached,
+    }
+
 
 class StressAwareGraspVectorEnv(GraspVectorEnv):
     """``SoftGrip/StressAwareGrasp-v0`` as a batched vector env (see :class:`StressAwareGraspEnv` for the
@@ -172,6 +177,11 @@ class StressAwareGraspVectorEnv(GraspVectorEnv):
     def _vcost_overstress(self) -> np.ndarray:
         # rewards.saturating_ramp(largest - 1, 1), on every world
         return np.minimum(np.maximum((self._largest_fraction - 1.0) / 1.0, 0.0), 1.0)
+
+    VECTOR_REWARD_TERMS: ClassVar[Mapping[str, Callable[[Any], np.ndarray]]] = {
+        **GraspVectorEnv.VECTOR_REWARD_TERMS,
+        "overstress": _vcost_overstress,
+    }
 
 
 class DisturbedLiftVectorEnv(GraspVectorEnv):

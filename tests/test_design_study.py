@@ -17,12 +17,15 @@ sequential study 8 s); with the two cores loaded 4x over it took 260 s.
 
 from __future__ import annotations
 
+import csv
 import functools
+import io
 import json
 import os
 import shutil
 import signal
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -33,7 +36,7 @@ from softgrip_env.designs.cache import DiskCache, task_key
 from softgrip_env.designs.design import DesignError, design_from_dict, load_design
 from softgrip_env.designs.engines import RayEngine, SequentialEngine, Task
 from softgrip_env.designs.evaluate import EvaluationConfig
-from softgrip_env.designs.study import StudyConfig, execute_task, run_study
+from softgrip_env.designs.study import StudyConfig, execute_task, run_study, sweep_tasks, write_outputs
 
 
 def _design_dict(name: str, wall_mm: float) -> dict:
@@ -184,9 +187,6 @@ def test_rerun_recomputes_nothing(sequential):
 def test_written_table_reads_back_as_the_rows_and_the_plots_are_written(sequential, tmp_path):
     """design_study.csv holds every row with its numbers exactly (shortest round-trip reals: the
     CSV read back is the table), beside the two plots and the manifest with the stage costs."""
-    import csv
-
-    from softgrip_env.designs.study import write_outputs
     from softgrip_env.designs.table import COLUMNS
 
     result, _ = sequential
@@ -208,6 +208,50 @@ def test_written_table_reads_back_as_the_rows_and_the_plots_are_written(sequenti
                 assert read[c] == str(v), c
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     assert manifest["stages"] == result.stages
+
+
+def test_free_ball_sweeps_report_the_lifting_case_consistently_with_the_free_finger(tmp_path):
+    """With ``free_ball_sweeps`` every spacing also gets the FEM's lifting case (the ball unbonded on
+    the plate, paper load case: no gravity), one row per FEM pressure, written as its own table and
+    cached like every sweep. Where no finger touches the ball, the ball stays where it rests (no rise,
+    no plate force, not lifted) and the finger's peak stress is the free finger's at that pressure:
+    the ball plays no part (0.1 %: both are solved to the Newton tolerance, 1e-6 of the load). A row
+    counts as lifted exactly where a finger presses on the ball, the plate carries nothing and the
+    ball has risen. The bonded sweeps keep their keys: the fit reads the same free sweep as without
+    the free ball."""
+    design = design_from_dict(_design_dict("wall-1.0", 1.0))
+    config = StudyConfig(
+        designs=(design,),
+        fem_pressures_pa=(20e3, 40e3, 60e3),  # contact at RS 28 mm comes between 20 and 40 kPa here
+        evaluation=EvaluationConfig(pressures_pa=(40e3,)),
+        free_ball_sweeps=True,
+    )
+    cache = DiskCache(tmp_path / "cache")
+    result = run_study(config, SequentialEngine(progress=False), cache)
+    rows = result.free_ball_rows
+    assert [(r["spacing_mm"], r["pressure_kpa"]) for r in rows] == [(s, p) for s in (28.0, 32.0) for p in (20, 40, 60)]
+    assert result.stages["sweep"]["computed"] == 3  # the free sweep and one free-ball sweep per spacing
+    free_csv = cache.get("sweep", _free_key(config))["csv"]
+    free = {float(r["pressure_kpa"]): r for r in csv.DictReader(io.StringIO(free_csv))}
+    touching = [r for r in rows if r["in_contact"]]
+    apart = [r for r in rows if not r["in_contact"]]
+    assert touching and apart, rows  # both kinds of row are checked
+    for r in apart:
+        assert r["ball_rise_mm"] == 0.0 and r["ball_plate_force_n"] == 0.0 and r["contact_force_n"] == 0.0
+        assert r["finger_vm_max_kpa"] == pytest.approx(float(free[r["pressure_kpa"]]["finger_vm_max_kpa"]), rel=1e-3)
+    for r in rows:
+        expected = r["contact_force_n"] > 0.0 and r["ball_plate_force_n"] == 0.0 and r["ball_rise_mm"] > 1e-3
+        assert r["lifted"] == int(expected), r
+    written = write_outputs(result, config, tmp_path / "out", plots=False)
+    table = tmp_path / "out" / "design_free_ball.csv"
+    assert table in written
+    read = list(csv.DictReader(table.open()))
+    assert [float(r["ball_rise_mm"]) for r in read] == [r["ball_rise_mm"] for r in rows]
+
+
+def _free_key(config: StudyConfig) -> str:
+    """The cache key of the (only) design's free sweep, as the study without free-ball sweeps makes it."""
+    return sweep_tasks(replace(config, free_ball_sweeps=False))[config.designs[0].content_hash][0].key
 
 
 def test_pareto_front_keeps_exactly_the_points_no_other_beats():

@@ -21,6 +21,7 @@ from softgrip_env.designs.engines import ENGINES, default_engine_name, make_engi
 from softgrip_env.designs.evaluate import EvaluationConfig
 from softgrip_env.designs.study import (
     DEFAULT_FEM_PRESSURES_PA,
+    SPHERE_50_MM,
     StudyConfig,
     run_study,
     write_outputs,
@@ -28,8 +29,14 @@ from softgrip_env.designs.study import (
 from softgrip_env.io_utils import OutputFolder, check_writable_dir
 from softgrip_env.mjcf.finger_models import registry
 
-DESIGN_STUDY_FILES = ("design_study.csv", "capacity_vs_pressure.png", "pareto_capacity_stress.png", "manifest.json")
-"""The output set of ``softgrip design-study``."""
+DESIGN_STUDY_FILES = (
+    "design_study.csv",
+    "design_free_ball.csv",
+    "capacity_vs_pressure.png",
+    "pareto_capacity_stress.png",
+    "manifest.json",
+)
+"""The output set of ``softgrip design-study`` (``design_free_ball.csv`` with ``--free-ball-sweeps`` only)."""
 CACHE_DIR = "cache"
 """The task cache's folder inside ``--out`` (kept across runs)."""
 
@@ -74,6 +81,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also sweep the FEM against the 50 mm ball at each spacing (fits the stiffness and contact stresses)",
     )
     parser.add_argument(
+        "--free-ball-sweeps",
+        action="store_true",
+        help="also solve the paper's lifting case in the FEM at each spacing (the ball unbonded on the plate): "
+        "whether and how far the fingers lift it, in design_free_ball.csv",
+    )
+    parser.add_argument(
         "--max-mass-kg",
         type=mass_kg,
         default=EvaluationConfig().max_mass_kg,
@@ -90,13 +103,13 @@ def run_from_args(args: argparse.Namespace) -> int:
     if args.num_cpus is not None and (engine_name != "ray" or args.address is not None):
         raise ValueError("--num-cpus sizes the local Ray instance: it needs --engine ray and no --address")
     designs = tuple(load_design(p) for p in args.designs)
-    objects = tuple(args.object) if args.object else None
     config = StudyConfig(
         designs=designs,
-        **({"objects": objects} if objects else {}),
+        objects=tuple(args.object) if args.object else (SPHERE_50_MM,),
         finger_model=args.finger_model,
         fem_pressures_pa=args.fem_pressures_kpa,
         ball_sweeps=args.ball_sweeps,
+        free_ball_sweeps=args.free_ball_sweeps,
         evaluation=EvaluationConfig(pressures_pa=args.pressures_kpa, max_mass_kg=args.max_mass_kg),
     )
     out = check_writable_dir(args.out, "--out")
@@ -116,6 +129,7 @@ def run_from_args(args: argparse.Namespace) -> int:
             {
                 "out": str(out),
                 "rows": len(result.rows),
+                "free_ball_rows": len(result.free_ball_rows),
                 "engine": result.engine,
                 "stages": result.stages,
                 "wall_s": round(result.wall_s, 2),

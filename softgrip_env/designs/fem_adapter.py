@@ -13,8 +13,10 @@ from typing import Any
 from softgrip_env.designs.design import DESIGN_BALL_DIAMETER_M, Design
 
 
-def sweep_config(design: Design, spacing_m: float | None, pressures_pa: tuple[float, ...]) -> Any:
-    """The FEM sweep of ``design``: free (``spacing_m`` None) or against its 50 mm ball at ``spacing_m`` (m).
+def sweep_config(design: Design, spacing_m: float | None, pressures_pa: tuple[float, ...], ball: str = "bonded") -> Any:
+    """The FEM sweep of ``design``: free (``spacing_m`` None) or against its 50 mm ball at ``spacing_m`` (m),
+    the ball bonded to the base plate (``ball="bonded"``, the static-ball case) or resting on it
+    unbonded (``ball="free"``, the paper's lifting case).
 
     The design's mesh level, element and load case; pressures in Pa. Raises ``ValueError`` for a
     configuration the FEM refuses (e.g. the physical load case's self-contact needs ``hex27``).
@@ -31,6 +33,7 @@ def sweep_config(design: Design, spacing_m: float | None, pressures_pa: tuple[fl
         pressures_pa=tuple(pressures_pa),
         mesh=design.mesh,
         element=design.element,
+        ball=ball,
     )
 
 
@@ -39,8 +42,10 @@ def check_sweepable(design: Design, pressures_pa: tuple[float, ...]) -> None:
     sweep_config(design, None, pressures_pa)
 
 
-def run_sweep(design: Design, spacing_m: float | None, pressures_pa: tuple[float, ...]) -> dict[str, Any]:
-    """Solve one sweep; returns ``{"csv": sweep CSV text, "fingerprint": FEM configuration hash,
+def run_sweep(
+    design: Design, spacing_m: float | None, pressures_pa: tuple[float, ...], ball: str = "bonded"
+) -> dict[str, Any]:
+    """Solve one sweep (:func:`sweep_config`); returns ``{"csv": sweep CSV text, "fingerprint": FEM configuration hash,
     "n_dofs": degrees of freedom, "wall_s": seconds}``.
 
     Raises:
@@ -49,7 +54,7 @@ def run_sweep(design: Design, spacing_m: float | None, pressures_pa: tuple[float
     from softgrip_env.fem import run_pressure_sweep
 
     t0 = time.perf_counter()
-    config = sweep_config(design, spacing_m, pressures_pa)
+    config = sweep_config(design, spacing_m, pressures_pa, ball)
     result = run_pressure_sweep(config)
     return {
         "csv": result.to_csv_text(),

@@ -7,10 +7,11 @@ finishes, then assembles the table (:mod:`softgrip_env.designs.table`). The task
 =========  =========================================  ==========================================
 stage      one task per                               key inputs (with the design's hash)
 =========  =========================================  ==========================================
-sweep      design x (free, and each spacing with      spacing (None: free), FEM pressures; the
-           ``ball_sweeps``)                           design's ``fem_hash`` (finger, material,
-                                                      mesh: designs that differ in layout only
-                                                      share their sweeps)
+sweep      design x (free, and each spacing with      spacing (None: free), FEM pressures, the
+           ``ball_sweeps``; each spacing with         ball's mode where it is free; the design's
+           ``free_ball_sweeps``: the ball unbonded)   ``fem_hash`` (finger, material, mesh:
+                                                      designs that differ in layout only share
+                                                      their sweeps)
 fit        design                                     finger model, the keys of its sweeps
 evaluate   design x spacing x object                  the fit's key, spacing, object, settings
 =========  =========================================  ==========================================
@@ -36,7 +37,7 @@ from softgrip_env.designs.design import Design
 from softgrip_env.designs.engines import RayEngine, SequentialEngine, Task, TaskFn, timed
 from softgrip_env.designs.evaluate import EvaluationConfig, ObjectShape, evaluate_case
 from softgrip_env.designs.fitting import fit_design
-from softgrip_env.designs.table import study_rows
+from softgrip_env.designs.table import free_ball_rows, study_rows
 from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
 
@@ -65,6 +66,9 @@ class StudyConfig:
         fem_pressures_pa: pressures of every FEM sweep (Pa), ascending.
         ball_sweeps: also sweep against the 50 mm ball at each spacing (fits the stiffness and
             the contact stress surrogates; four times the FEM work of a three-spacing design).
+        free_ball_sweeps: also solve the paper's lifting case at each spacing: the 50 mm ball
+            resting unbonded on the base plate (no fit uses it; the study reports, per spacing and
+            FEM pressure, whether and how far the FEM fingers lift the ball, in its own table).
         evaluation: the ``evaluate`` stage's settings.
     """
 
@@ -73,6 +77,7 @@ class StudyConfig:
     finger_model: str = registry.DEFAULT_FINGER_MODEL
     fem_pressures_pa: tuple[float, ...] = DEFAULT_FEM_PRESSURES_PA
     ball_sweeps: bool = False
+    free_ball_sweeps: bool = False
     evaluation: EvaluationConfig = field(default_factory=EvaluationConfig)
 
     def __post_init__(self) -> None:
@@ -137,6 +142,8 @@ class StudyResult:
 
     Attributes:
         rows: one per design x spacing x object x pressure (:mod:`softgrip_env.designs.table`).
+        free_ball_rows: with ``free_ball_sweeps``, one per design x spacing x FEM pressure: the FEM's
+            lifting case (:func:`softgrip_env.designs.table.free_ball_rows`); else empty.
         stages: per stage: ``tasks``, ``cache_hits``, ``computed``, ``wall_s``.
         engine: the engine's description.
         wall_s: the whole study (s).
@@ -146,13 +153,14 @@ class StudyResult:
     stages: dict[str, dict[str, Any]]
     engine: dict[str, Any]
     wall_s: float
+    free_ball_rows: list[dict[str, Any]] = field(default_factory=list)
 
 
 def execute_task(task: Task) -> dict[str, Any]:
     """Run one task (in whatever process the engine chose); its result is JSON-ready."""
     p = task.payload
     if task.stage == "sweep":
-        return fem_adapter.run_sweep(p["design"], p["spacing_m"], p["pressures_pa"])
+        return fem_adapter.run_sweep(p["design"], p["spacing_m"], p["pressures_pa"], p.get("ball", "bonded"))
     if task.stage == "fit":
         return fit_design(p["design"], p["sweep_csvs"], p["finger_model"])
     if task.stage == "evaluate":
@@ -174,24 +182,38 @@ def _spacing_label(spacing_m: float | None) -> str:
     return "free" if spacing_m is None else f"RS {spacing_m / units.MM:g} mm"
 
 
+def _sweep_task(design: Design, spacing_m: float | None, pressures: list[float], ball: str = "bonded") -> Task:
+    inputs: dict[str, Any] = {"spacing_m": spacing_m, "pressures_pa": pressures}
+    if ball != "bonded":  # the bonded sweeps keep the keys they had before the free ball was offered
+        inputs["ball"] = ball
+    label = f"{design.name} {_spacing_label(spacing_m)}" + (", free ball" if ball == "free" else "")
+    return Task(
+        stage="sweep",
+        key=task_key("sweep", design.fem_hash, inputs),
+        label=label,
+        payload={"design": design, "spacing_m": spacing_m, "pressures_pa": tuple(pressures), "ball": ball},
+        num_cpus=1.0,
+        memory_bytes=_SWEEP_MEMORY_BYTES[design.mesh],
+    )
+
+
 def sweep_tasks(config: StudyConfig) -> dict[str, list[Task]]:
-    """Per design hash, its sweep tasks: the free sweep first, then one per spacing with ``ball_sweeps``."""
-    out: dict[str, list[Task]] = {}
+    """Per design hash, the sweep tasks its fit uses: the free sweep first, then one per spacing with
+    ``ball_sweeps``."""
     pressures = list(config.fem_pressures_pa)
-    for d in config.designs:
-        cases: list[float | None] = [None, *(d.spacings_m if config.ball_sweeps else ())]
-        out[d.content_hash] = [
-            Task(
-                stage="sweep",
-                key=task_key("sweep", d.fem_hash, {"spacing_m": s, "pressures_pa": pressures}),
-                label=f"{d.name} {_spacing_label(s)}",
-                payload={"design": d, "spacing_m": s, "pressures_pa": tuple(pressures)},
-                num_cpus=1.0,
-                memory_bytes=_SWEEP_MEMORY_BYTES[d.mesh],
-            )
-            for s in cases
-        ]
-    return out
+    return {
+        d.content_hash: [_sweep_task(d, s, pressures) for s in (None, *(d.spacings_m if config.ball_sweeps else ()))]
+        for d in config.designs
+    }
+
+
+def free_ball_tasks(config: StudyConfig) -> dict[str, list[Task]]:
+    """Per design hash, its free-ball sweeps (one per spacing) with ``free_ball_sweeps``, else none."""
+    pressures = list(config.fem_pressures_pa)
+    return {
+        d.content_hash: [_sweep_task(d, s, pressures, "free") for s in d.spacings_m] if config.free_ball_sweeps else []
+        for d in config.designs
+    }
 
 
 def run_study(
@@ -235,7 +257,8 @@ def run_study(
             on_stage(stage, stages[stage])
 
     sweeps = sweep_tasks(config)
-    run_stage("sweep", [t for ts in sweeps.values() for t in ts])
+    free_balls = free_ball_tasks(config)
+    run_stage("sweep", [t for ts in sweeps.values() for t in ts] + [t for ts in free_balls.values() for t in ts])
 
     fits: dict[str, Task] = {}
     for d in config.designs:
@@ -287,15 +310,27 @@ def run_study(
         [(d, s, obj, results[fits[d.content_hash].key], results[t.key]) for d, s, obj, t in evals],
         finger_model=config.finger_model,
     )
-    return StudyResult(rows=rows, stages=stages, engine=engine.describe(), wall_s=time.perf_counter() - t_study)
+    lifting = free_ball_rows(
+        [(d, t.payload["spacing_m"], results[t.key]["csv"]) for d in config.designs for t in free_balls[d.content_hash]]
+    )
+    return StudyResult(
+        rows=rows,
+        stages=stages,
+        engine=engine.describe(),
+        wall_s=time.perf_counter() - t_study,
+        free_ball_rows=lifting,
+    )
 
 
 def write_outputs(result: StudyResult, config: StudyConfig, out_dir: Path, *, plots: bool = True) -> list[Path]:
-    """Write ``design_study.csv``, ``manifest.json`` and (with ``plots``) the two plots into ``out_dir``."""
-    from softgrip_env.designs.table import write_manifest, write_table
+    """Write ``design_study.csv`` (and ``design_free_ball.csv`` with free-ball sweeps), ``manifest.json`` and
+    (with ``plots``) the two plots into ``out_dir``."""
+    from softgrip_env.designs.table import FREE_BALL_COLUMNS, write_manifest, write_table
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [write_table(out_dir / "design_study.csv", result.rows)]
+    if result.free_ball_rows:
+        written.append(write_table(out_dir / "design_free_ball.csv", result.free_ball_rows, FREE_BALL_COLUMNS))
     if plots:
         from softgrip_env.designs.plots import plot_capacity, plot_pareto
 

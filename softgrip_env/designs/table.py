@@ -20,6 +20,23 @@ fit_objective             the fit's final objective (dimensionless; 1 per residu
 stress_source             where the stresses come from
 ========================  ===============================================================
 
+With ``free_ball_sweeps`` the study also writes ``design_free_ball.csv``, the FEM's lifting case (the
+50 mm ball resting unbonded on the base plate, the paper's case), one row per design x spacing x FEM
+pressure:
+
+==========================  =============================================================
+design, design_hash         the design's name and content hash
+spacing_mm, pressure_kpa    radial spacing RS (mm), chamber pressure (kPa)
+load_case                   the FEM load case (``paper``: no gravity, no base plate)
+in_contact                  1 where a finger touches the ball
+contact_force_n             net finger contact force on the ball (N)
+ball_rise_mm                the ball centre's rise from where it rests (mm)
+ball_avg_displacement_mm    the ball's average total displacement, as the paper defines it (mm)
+ball_plate_force_n          force of the plate's support on the ball (N)
+lifted                      1 where the ball has left the plate (no support force, risen)
+finger_vm_max_kpa           the FEM's peak finger von Mises stress (kPa)
+==========================  =============================================================
+
 Reals are written with Python's shortest round-trip form (``repr``), so a table read back is the
 same numbers.
 """
@@ -59,6 +76,54 @@ COLUMNS = (
     "fit_objective",
     "stress_source",
 )
+
+
+FREE_BALL_COLUMNS = (
+    "design",
+    "design_hash",
+    "spacing_mm",
+    "pressure_kpa",
+    "load_case",
+    "in_contact",
+    "contact_force_n",
+    "ball_rise_mm",
+    "ball_avg_displacement_mm",
+    "ball_plate_force_n",
+    "lifted",
+    "finger_vm_max_kpa",
+)
+"""Columns of the free-ball table (``design_free_ball.csv``)."""
+
+LIFTED_RISE_MM = 1e-3
+"""The ball counts as lifted when the plate carries nothing and its centre has risen more than this
+(mm, 1 um: far below any rise that matters, far above the solver's tolerance on a resting ball)."""
+
+
+def free_ball_rows(cases: list[tuple[Design, float, str]]) -> list[dict[str, Any]]:
+    """Rows of the free-ball table from ``(design, spacing_m, free-ball sweep CSV text)`` per case, in that
+    order, one per FEM pressure of the sweep (the sweep CSV's columns, :mod:`softgrip_env.sweep_format`)."""
+    rows = []
+    for design, spacing_m, text in cases:
+        for rec in csv.DictReader(io.StringIO(text)):
+            rise_mm = float(rec["ball_rise_mm"])
+            plate_n = float(rec["ball_plate_force_n"])
+            rows.append(
+                {
+                    "design": design.name,
+                    "design_hash": design.content_hash,
+                    "spacing_mm": spacing_m / units.MM,
+                    "pressure_kpa": float(rec["pressure_kpa"]),
+                    "load_case": design.load_case,
+                    "in_contact": int(float(rec["in_contact"])),
+                    "contact_force_n": float(rec["contact_force_n"]),
+                    "ball_rise_mm": rise_mm,
+                    "ball_avg_displacement_mm": float(rec["ball_avg_displacement_mm"]),
+                    "ball_plate_force_n": plate_n,
+                    "lifted": int(plate_n == 0.0 and rise_mm > LIFTED_RISE_MM),
+                    "finger_vm_max_kpa": float(rec["finger_vm_max_kpa"]),
+                }
+            )
+    return rows
 
 
 def _scaled(v: float | None, unit: float) -> float | None:
@@ -106,19 +171,19 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def table_text(rows: list[dict[str, Any]]) -> str:
-    """The CSV text of ``rows``."""
+def table_text(rows: list[dict[str, Any]], columns: tuple[str, ...] = COLUMNS) -> str:
+    """The CSV text of ``rows`` (the study table's ``columns`` unless given)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(COLUMNS)
+    w.writerow(columns)
     for row in rows:
-        w.writerow([_cell(row[c]) for c in COLUMNS])
+        w.writerow([_cell(row[c]) for c in columns])
     return buf.getvalue()
 
 
-def write_table(path: Path, rows: list[dict[str, Any]]) -> Path:
+def write_table(path: Path, rows: list[dict[str, Any]], columns: tuple[str, ...] = COLUMNS) -> Path:
     """Write the CSV atomically."""
-    return atomic_write_text(path, table_text(rows))
+    return atomic_write_text(path, table_text(rows, columns))
 
 
 def pareto_front(points: list[tuple[float, float]]) -> list[int]:
@@ -145,6 +210,7 @@ def write_manifest(path: Path, result: StudyResult, config: StudyConfig) -> Path
         "finger_model": config.finger_model,
         "fem_pressures_kpa": [p / units.KPA for p in config.fem_pressures_pa],
         "ball_sweeps": config.ball_sweeps,
+        "free_ball_sweeps": config.free_ball_sweeps,
         "evaluation": config.evaluation.to_dict(),
         "pickup_run": config.evaluation.schedule_phases,
         "engine": result.engine,

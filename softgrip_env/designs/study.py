@@ -33,11 +33,11 @@ from softgrip_env.calibration.surrogates import StressSurrogates
 from softgrip_env.checks import check_real
 from softgrip_env.designs import fem_adapter
 from softgrip_env.designs.cache import STAGES, DiskCache, task_key
-from softgrip_env.designs.design import Design
+from softgrip_env.designs.design import Design, design_from_dict
 from softgrip_env.designs.engines import RayEngine, SequentialEngine, Task, TaskFn, timed
 from softgrip_env.designs.evaluate import EvaluationConfig, ObjectShape, evaluate_case
 from softgrip_env.designs.fitting import fit_design
-from softgrip_env.designs.table import free_ball_rows, study_rows
+from softgrip_env.designs.table import FREE_BALL_COLUMNS, free_ball_rows, study_rows, write_manifest, write_table
 from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
 
@@ -110,8 +110,6 @@ def coarse_designs() -> tuple[Design, ...]:
     (C10 = 300 kPa) with 1.0 and 1.5 mm walls, coarse trilinear mesh, the paper's load case, spacings
     28 and 32 mm. hex8 elements lock in thin walls (:data:`softgrip_env.fem.mesh.ELEMENTS`): these
     designs measure the machinery (engines, cache, benchmarks), not a finger."""
-    from softgrip_env.designs.design import design_from_dict
-
     return tuple(
         design_from_dict(
             {
@@ -325,14 +323,12 @@ def run_study(
 def write_outputs(result: StudyResult, config: StudyConfig, out_dir: Path, *, plots: bool = True) -> list[Path]:
     """Write ``design_study.csv`` (and ``design_free_ball.csv`` with free-ball sweeps), ``manifest.json`` and
     (with ``plots``) the two plots into ``out_dir``."""
-    from softgrip_env.designs.table import FREE_BALL_COLUMNS, write_manifest, write_table
-
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [write_table(out_dir / "design_study.csv", result.rows)]
     if result.free_ball_rows:
         written.append(write_table(out_dir / "design_free_ball.csv", result.free_ball_rows, FREE_BALL_COLUMNS))
     if plots:
-        from softgrip_env.designs.plots import plot_capacity, plot_pareto
+        from softgrip_env.designs.plots import plot_capacity, plot_pareto  # matplotlib: the plot extra
 
         written.append(plot_capacity(result.rows, out_dir / "capacity_vs_pressure.png"))
         written.append(plot_pareto(result.rows, out_dir / "pareto_capacity_stress.png"))

@@ -125,7 +125,7 @@ def _parser(available: dict[str, tuple[str, str]]) -> argparse.ArgumentParser:
 def describe_failure(exc: BaseException) -> tuple[str, int]:
     """The one-line report and the exit status of an exception that ended a command."""
     try:
-        from softgrip_env.mjcf.control import SimulationUnstable
+        from softgrip_env.mjcf.control import SimulationUnstable  # mujoco loads only when a command runs
     except ImportError:  # mujoco itself failed to load: that is the failure reported below
         SimulationUnstable = None  # type: ignore[assignment,misc]
 

@@ -16,6 +16,8 @@ import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+from softgrip_env.geometry.gripper import GripperGeometry
+
 ELASTOMER_YOUNG_MODULUS_RANGE_PA = (1e4, 1e8)
 """Young's moduli a fingertip wall may have (Pa): 10 kPa (the softest gels) to 100 MPa (hard
 polyurethane); a modulus typed in Pa for MPa lands far above it."""
@@ -93,7 +95,6 @@ def spacing_range_m() -> tuple[float, float]:
     and up to the base plate's half size: further out the fingers no longer stand over the
     plate the scenes are built on, and a spacing typed in metres for millimetres lands there.
     """
-    from softgrip_env.geometry.gripper import GripperGeometry
 
     g = GripperGeometry()
     return g.ball_radius_m, g.base_plate_half_size_m
@@ -102,7 +103,6 @@ def spacing_range_m() -> tuple[float, float]:
 def ball_depth_range_m() -> tuple[float, float]:
     """Mounting face to ball centre depths of the default gripper (m), both ends open: the ball
     clear of the mounting plate and the base plate above the world floor (as GripperGeometry checks)."""
-    from softgrip_env.geometry.gripper import GripperGeometry
 
     g = GripperGeometry()
     return g.ball_radius_m, g.mount_height_m - g.ball_radius_m - g.base_plate_thickness_m

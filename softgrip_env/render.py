@@ -75,7 +75,7 @@ class FrameRenderer:
 
 def write_video(frames: Sequence[np.ndarray] | np.ndarray, path: str | Path, fps: float) -> Path:
     """Write frames as an H.264 MP4 (imageio-ffmpeg) or, for ``.gif``, an animated GIF; atomically."""
-    import imageio.v3 as iio
+    import imageio.v3 as iio  # only the writers need imageio
 
     path = Path(path)
     frames = np.asarray(frames)
@@ -99,7 +99,7 @@ def write_video(frames: Sequence[np.ndarray] | np.ndarray, path: str | Path, fps
 
 def write_png(frame: np.ndarray, path: str | Path) -> Path:
     """Write one RGB frame as PNG, atomically."""
-    import imageio.v3 as iio
+    import imageio.v3 as iio  # only the writers need imageio
 
     path = Path(path)
     with AtomicOutput(path) as tmp:

@@ -85,7 +85,7 @@ def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: s
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for s, sim in zip(sweeps, result.simulated, strict=True):

@@ -21,6 +21,7 @@ Progress is shown per stage with tqdm (on stderr).
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 import time
 from collections.abc import Callable
@@ -63,7 +64,6 @@ OnDone = Callable[[Task, dict[str, Any]], None]
 
 def ray_available() -> bool:
     """Whether Ray (the ``cluster`` extra) can be imported."""
-    import importlib.util
 
     return importlib.util.find_spec("ray") is not None
 
@@ -120,7 +120,7 @@ class RayEngine:
         max_retries: int = DEFAULT_MAX_RETRIES,
         progress: bool = True,
     ):
-        import ray
+        import ray  # ray: the cluster extra
 
         self._ray = ray
         self.address = address

@@ -21,7 +21,7 @@ def sweep_config(design: Design, spacing_m: float | None, pressures_pa: tuple[fl
     The design's mesh level, element and load case; pressures in Pa. Raises ``ValueError`` for a
     configuration the FEM refuses (e.g. the physical load case's self-contact needs ``hex27``).
     """
-    from softgrip_env.fem import SweepConfig
+    from softgrip_env.fem import SweepConfig  # the FEM (the fem extra) loads only for a FEM run
 
     return SweepConfig.for_load_case(
         design.load_case,
@@ -51,7 +51,7 @@ def run_sweep(
     Raises:
         NonConvergenceError: Newton failed (the message names the pressure reached).
     """
-    from softgrip_env.fem import run_pressure_sweep
+    from softgrip_env.fem import run_pressure_sweep  # the FEM (the fem extra) loads only for a FEM run
 
     t0 = time.perf_counter()
     config = sweep_config(design, spacing_m, pressures_pa, ball)

@@ -210,7 +210,7 @@ def optimize(
     cfg: OptimizeConfig, engine: SequentialEngine | RayEngine, cache: DiskCache, *, progress: bool = False
 ) -> OptimizeResult:
     """Run the search and the confirmation (module docstring). Needs Optuna (the ``cluster`` extra)."""
-    import optuna
+    import optuna  # optuna: the cluster extra
 
     if not progress:
         optuna.logging.set_verbosity(optuna.logging.WARNING)

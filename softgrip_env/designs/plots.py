@@ -11,10 +11,10 @@ from softgrip_env.io_utils import atomic_save_png
 
 
 def _pyplot() -> Any:
-    import matplotlib
+    import matplotlib  # matplotlib: the plot extra
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     return plt
 

@@ -275,7 +275,7 @@ def _run_fem(config: StaticBallStudyConfig, *, progress: bool, work_dir: str | P
     else:
         # the solver needs the optional fem extra (scikit-fem, meshio): imported only when it solves
         from softgrip_env.fem.sweep_config import SweepConfig
-        from softgrip_env.fem.sweep_runner import run_and_write
+        from softgrip_env.fem.sweep_runner import run_and_write  # the FEM (the fem extra) loads only for a FEM run
 
         folder = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="softgrip_fem_"))
         for s in config.spacings_m:

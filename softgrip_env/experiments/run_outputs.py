@@ -72,7 +72,7 @@ def start_figure(run: Any) -> tuple[Any, Any, Any]:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
     axes[0].plot(run.time_s, run.pressure_cmd_pa / units.KPA, "k--", label="command")

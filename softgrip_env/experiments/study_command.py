@@ -58,7 +58,7 @@ def _plot_lift_map(result, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     cfg = result.config
     s_mm = [s / units.MM for s in cfg.spacings_m]

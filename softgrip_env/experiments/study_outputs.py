@@ -63,7 +63,7 @@ def plot_figures(result: StudyResult, out_dir: Path) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     written = []
     spacings = sorted({r["spacing_mm"] for r in result.rows})

@@ -33,6 +33,7 @@ import numpy as np
 from softgrip_env import paths, units
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import SweepCase, SweepSimulator
+from softgrip_env.io_utils import atomic_save_png
 from softgrip_env.mjcf.actuation import default_actuation
 from softgrip_env.mjcf.finger_models import registry
 
@@ -69,7 +70,7 @@ class ValidationCase:
 
 def validation_cases(*, in_sample: bool = False) -> list[ValidationCase]:
     """The shipped validation sweeps that exist (and, with ``in_sample``, the fitted static-ball sweeps)."""
-    from softgrip_env.fem.shipped import VALIDATION
+    from softgrip_env.fem.shipped import VALIDATION  # the FEM (the fem extra) loads only for a FEM run
 
     folder = paths.sweeps_dir() / "validation"
     cases = [
@@ -87,7 +88,7 @@ def validation_cases(*, in_sample: bool = False) -> list[ValidationCase]:
 
 def missing_validation_sweeps() -> list[str]:
     """Validation sweeps declared but not shipped (their file names)."""
-    from softgrip_env.fem.shipped import VALIDATION
+    from softgrip_env.fem.shipped import VALIDATION  # the FEM (the fem extra) loads only for a FEM run
 
     folder = paths.sweeps_dir() / "validation"
     return [s.golden_name for s in VALIDATION if not (folder / s.golden_name).exists()]
@@ -272,12 +273,10 @@ def validation_csv(result: dict[str, Any]) -> str:
 
 def plot_validation(result: dict[str, Any], path: Path) -> Path:
     """Per case: tip dx and contact force against pressure, FEM markers and model lines."""
-    import matplotlib
+    import matplotlib  # matplotlib: the plot extra
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from softgrip_env.io_utils import atomic_save_png
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
     labels = list(dict.fromkeys(r["case"] for r in result["cases"]))
     fig, axes = plt.subplots(len(labels), 2, figsize=(11, 3.2 * max(len(labels), 1)), squeeze=False)

@@ -96,8 +96,8 @@ def solve_ball_stress(
     Raises:
         ValueError: invalid arguments, named.
     """
-    from skfem import Basis, ElementTetP2, ElementVector, LinearForm, MeshTet, asm, condense
-    from skfem.models.elasticity import lame_parameters, linear_elasticity
+    from skfem import Basis, ElementTetP2, ElementVector, LinearForm, MeshTet, asm, condense  # the fem extra
+    from skfem.models.elasticity import lame_parameters, linear_elasticity  # the fem extra
 
     _check("radius_m", radius_m)
     _check("youngs_pa", youngs_pa)
@@ -153,6 +153,7 @@ def solve_ball_stress(
         top = int(np.argmax(x_nodes[2]))
         east = int(np.argmax(x_nodes[0]))
         fixed = np.array([dofs[0, bottom], dofs[1, bottom], dofs[2, bottom], dofs[0, top], dofs[1, top], dofs[1, east]])
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.linear_solvers import make_linear_solver
 
     u = np.zeros(basis.N)
@@ -180,7 +181,7 @@ def solve_ball_stress(
 
 def _von_mises(mesh, basis, u: np.ndarray, lam: float, mu: float) -> tuple[np.ndarray, float]:
     """Node-averaged von Mises (P1 projection at the mesh vertices) and the volume average (Pa)."""
-    from skfem import Basis, ElementTetP1
+    from skfem import Basis, ElementTetP1  # the fem extra
 
     grad = basis.interpolate(u).grad  # (3, 3, nel, nq): d u_i / d x_j
     eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))

@@ -28,6 +28,7 @@ import os
 
 import numpy as np
 from scipy import sparse
+from scipy.sparse.linalg import splu
 
 BACKENDS = ("auto", "pardiso", "umfpack", "cvxopt", "superlu")
 """Names accepted by :func:`make_linear_solver`."""
@@ -73,7 +74,7 @@ class PardisoSolver(LinearSolver):
     name = "pardiso"
 
     def __init__(self) -> None:
-        import pypardiso
+        import pypardiso  # the fem extra
 
         self._solvers = {}
         self._pattern = {}
@@ -142,7 +143,7 @@ class UmfpackSolver(LinearSolver):
         import scikits.umfpack  # noqa: F401
 
     def solve(self, matrix, rhs, *, symmetric_upper):
-        import scikits.umfpack as um
+        import scikits.umfpack as um  # an optional solver backend
 
         a = _full_from_upper(matrix) if symmetric_upper else matrix
         return um.spsolve(a.tocsc(), np.asarray(rhs, dtype=float))
@@ -157,8 +158,8 @@ class CvxoptSolver(LinearSolver):
         import cvxopt  # noqa: F401
 
     def solve(self, matrix, rhs, *, symmetric_upper):
-        import cvxopt
-        import cvxopt.umfpack
+        import cvxopt  # an optional solver backend
+        import cvxopt.umfpack  # an optional solver backend
 
         a = (_full_from_upper(matrix) if symmetric_upper else matrix).tocoo()
         m = cvxopt.spmatrix(a.data, a.row.astype(int), a.col.astype(int), size=a.shape)
@@ -173,7 +174,6 @@ class SuperLUSolver(LinearSolver):
     name = "superlu"
 
     def solve(self, matrix, rhs, *, symmetric_upper):
-        from scipy.sparse.linalg import splu
 
         a = _full_from_upper(matrix) if symmetric_upper else matrix
         lu = splu(a.tocsc(), permc_spec="COLAMD")

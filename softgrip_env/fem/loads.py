@@ -101,7 +101,7 @@ def gravity_load(mesh: FingerMesh, density_kg_m3: float, gravity_m_s2: np.ndarra
     if not density_kg_m3 > 0:
         raise ValueError(f"density_kg_m3={density_kg_m3!r} is invalid: valid range is > 0")
     g = np.asarray(gravity_m_s2, dtype=float).reshape(3)
-    from skfem import CellBasis
+    from skfem import CellBasis  # the fem extra
 
     from softgrip_env.fem.mesh import INTORDER, _element_class  # scikit-fem is loaded lazily
 

@@ -19,6 +19,8 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.cli_args import number
+from softgrip_env.io_utils import OutputFolder, atomic_save_png, atomic_write_text
+from softgrip_env.materials import KE_575_U, MODES, drucker_stability, nominal_stress_pa
 
 DEFAULT_OUT_DIR = Path("outputs") / "material"
 MAX_STRETCH = 10.0
@@ -40,7 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def curves(max_stretch: float, n: int = 201):
     """Stretches and nominal stresses (Pa) of the shipped KE-575-U set in the three modes."""
-    from softgrip_env.materials import KE_575_U, MODES, nominal_stress_pa
 
     lam = np.linspace(1.0, max_stretch, n)
     return lam, {mode: nominal_stress_pa(KE_575_U, mode, lam) for mode in MODES}
@@ -48,14 +49,13 @@ def curves(max_stretch: float, n: int = 201):
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Write the plot and the table; returns the exit status."""
-    from softgrip_env.io_utils import OutputFolder
 
     with OutputFolder(args.out, FILES, command="softgrip material-curves") as stage:
         # matplotlib is the optional plot extra: a missing one is reported by the CLI with the hint to install it
         import matplotlib
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        import matplotlib.pyplot as plt  # matplotlib: the plot extra
 
         _write(stage, args.max_stretch, plt)
     out = Path(args.out)
@@ -65,8 +65,6 @@ def run_from_args(args: argparse.Namespace) -> int:
 
 def _write(out: Path, max_stretch: float, plt) -> None:
     """The plot and the table of the curves up to ``max_stretch`` (dimensionless) into ``out``."""
-    from softgrip_env.io_utils import atomic_save_png, atomic_write_text
-    from softgrip_env.materials import KE_575_U, MODES, drucker_stability
 
     lam, stress = curves(max_stretch)
     report = drucker_stability(KE_575_U, stretch_range=(0.1, max(10.0, max_stretch)))

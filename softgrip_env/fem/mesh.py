@@ -34,6 +34,8 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from softgrip_env.geometry.finger import CAVITY, OUTSIDE, SOLID, FingerGeometry
 
@@ -243,7 +245,7 @@ class FingerMesh:
 
 
 def _element_class(element: str):
-    from skfem import ElementHex1, ElementHex2, ElementHexS2
+    from skfem import ElementHex1, ElementHex2, ElementHexS2  # the fem extra
 
     if element == "hex27":
         return ElementHex2
@@ -261,7 +263,7 @@ in metres and fails on the fine mesh; 1e-9 still places the points to about 1e-1
 
 
 def _facet_set(mesh2, elem, facets: np.ndarray) -> FacetSet:
-    from skfem import FacetBasis
+    from skfem import FacetBasis  # the fem extra
 
     mapping = mesh2._mapping()  # cached by the mesh; the override below is idempotent
     inverse = type(mapping).invF
@@ -300,8 +302,6 @@ def _facet_set(mesh2, elem, facets: np.ndarray) -> FacetSet:
 
 
 def _check_connected(mesh1) -> None:
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
 
     f2t = mesh1.f2t
     inner = f2t[1] >= 0
@@ -324,7 +324,7 @@ def build_finger_mesh(geometry: FingerGeometry, level: str = "default", element:
     Returns:
         A :class:`FingerMesh`.
     """
-    from skfem import CellBasis, MeshHex1, MeshHex2
+    from skfem import CellBasis, MeshHex1, MeshHex2  # the fem extra
 
     if level not in MESH_LEVELS:
         raise ValueError(f"level={level!r} is invalid: valid values are {tuple(MESH_LEVELS)}")

@@ -56,6 +56,7 @@ import numpy as np
 
 from softgrip_env.fem.contact import ContactEval
 from softgrip_env.fem.mesh import FingerMesh
+from softgrip_env.io_utils import AtomicOutput
 from softgrip_env.materials import Yeoh, von_mises_pa
 
 HERTZ_VON_MISES_FACTOR = 0.62
@@ -85,6 +86,7 @@ def nodal_cauchy_stress_pa(mesh: FingerMesh, sigma_points: np.ndarray) -> np.nda
 def gauss_cauchy_stress_pa(mesh: FingerMesh, material: Yeoh, kernel, u_nodes: np.ndarray) -> np.ndarray:
     """Cauchy stress at the full Gauss points (n_el, n_qp, 3, 3) (Pa), consistent with the kernel's
     integration (pressure from the reduced points under selective integration)."""
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.assembly import cauchy_stress_at_points
 
     return cauchy_stress_at_points(material, u_nodes[mesh.element_nodes], kernel, mesh.reduced_to_full())
@@ -287,9 +289,7 @@ def write_vtu(
         u_nodes: nodal displacements (n_nodes, 3) (m), stored as ``displacement_m``.
         point_data: further nodal fields, SI, keyed by name.
     """
-    import meshio
-
-    from softgrip_env.io_utils import AtomicOutput
+    import meshio  # the fem extra
 
     kind, cells = _linear_cells(mesh)
     data = {"displacement_m": np.asarray(u_nodes, dtype=float)}

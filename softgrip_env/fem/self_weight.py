@@ -72,6 +72,7 @@ def solve_self_weight(
     Raises:
         RuntimeError: Newton did not converge, or an element inverted.
     """
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.linear_solvers import make_linear_solver
 
     t0 = time.perf_counter()

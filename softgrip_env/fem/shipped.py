@@ -59,7 +59,10 @@ class SweepSpec:
 
     def config(self, **kwargs):
         """The :class:`~softgrip_env.fem.sweep_config.SweepConfig` of this sweep."""
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.solver import NewtonSettings
+
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.sweep_config import SweepConfig
 
         if self.stall_iterations or self.secant_retry:

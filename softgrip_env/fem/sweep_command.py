@@ -193,7 +193,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args: argparse.Namespace):
     """The :class:`~softgrip_env.fem.sweep_config.SweepConfig` described by parsed arguments."""
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.solver import NewtonSettings
+
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.sweep_config import DEFAULT_FRICTION_COEFFICIENT, SweepConfig
 
     spacing_mm = parse_spacing_mm(args.spacing_mm)
@@ -249,8 +252,13 @@ def run_from_args(args: argparse.Namespace) -> int:
     solved (the CLI boundary reports them); the checkpoint beside the output survives a kill.
     """
     config = config_from_args(args)
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.checkpoint import checkpoint_path_for
+
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.solver import NonConvergenceError
+
+    # the FEM's solver side (scikit-fem, the fem extra) loads only when used
     from softgrip_env.fem.sweep_runner import run_pressure_sweep
 
     out = check_writable_file(args.out if args.out else default_out_path(config), "--out")

@@ -140,7 +140,10 @@ class SweepConfig:
         return "custom"
 
     def __post_init__(self) -> None:
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.linear_solvers import BACKENDS
+
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.mesh import ELEMENTS, MESH_LEVELS
 
         if not isinstance(self.geometry, FingerGeometry):
@@ -203,6 +206,7 @@ class SweepConfig:
             # spoils the conditioning of the tangent
             check_real("self_contact_penalty_factor", self.self_contact_penalty_factor, 0.0, 1000.0, lo_open=True),
         )
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.self_contact import SEARCHES
 
         if self.self_contact_search not in SEARCHES:
@@ -259,6 +263,7 @@ class SweepConfig:
         """The rib-wall self-contact law, or None when ``self_contact`` is off."""
         if not self.self_contact:
             return None
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.self_contact import SelfContactLaw
 
         e0 = self.material.initial_youngs_modulus_pa
@@ -280,6 +285,7 @@ class SweepConfig:
         z = self.plate_z_m()
         if not self.base_plate or z is None:
             return None
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.contact import PlaneContactLaw
 
         pen = self.penalty_pa_m()
@@ -300,6 +306,7 @@ class SweepConfig:
         g = self.gripper()
         if g is None or self.ball != "free":
             return None
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.model import FreeBall
 
         weight = g.ball_mass_kg * units.GRAVITY_M_S2 if self.gravity else 0.0

@@ -101,6 +101,7 @@ class SweepResult:
 
     def write_vtu(self, path: str | os.PathLike) -> None:
         """Write the last pressure's displacement and nodal von Mises fields as VTU (ParaView)."""
+        # the FEM's solver side (scikit-fem, the fem extra) loads only when used
         from softgrip_env.fem.outputs import write_vtu
 
         if self.final_u_nodes is None or self.mesh is None:

@@ -44,11 +44,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from softgrip_env import ranges
 from softgrip_env.checks import check_int, check_real, fmt, range_text
+from softgrip_env.io_utils import atomic_write_bytes
 
 OUTSIDE = 0
 """Cell label: outside the finger (including the open gaps between ribs)."""
@@ -454,7 +456,7 @@ DEFAULT_MESH_CELL_M = (3.0e-3, 5.0e-3, 1.5e-3)
 
 
 def _quads_to_mesh(grid: FingerGrid, quads: np.ndarray):
-    import trimesh
+    import trimesh  # trimesh only to export the mesh: geometry stays light to import
 
     vertices = grid.node_positions_m().reshape(-1, 3)
     faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=0)
@@ -504,9 +506,6 @@ def export_meshes(geometry: FingerGeometry, out_dir, *, stem: str = "finger") ->
     Returns:
         The written paths.
     """
-    from pathlib import Path
-
-    from softgrip_env.io_utils import atomic_write_bytes
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

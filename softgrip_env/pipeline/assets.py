@@ -17,7 +17,7 @@ from softgrip_env.pipeline.runner import CURRENT, MISSING, STALE, Item, Tree
 
 
 def _generate(out: Path) -> dict[str, bytes]:
-    from softgrip_env.commands.build_assets import write_assets
+    from softgrip_env.commands.build_assets import write_assets  # each stage loads its subsystem only when it runs
 
     written = write_assets(out)
     return {str(p.relative_to(out)): p.read_bytes() for p in written}

@@ -14,6 +14,7 @@ reproduce); 2 for bad flags.
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 from pathlib import Path
 
@@ -47,7 +48,6 @@ def source_root() -> Path:
 
 def reproduce_fits(tree: Tree) -> list[Item]:
     """Fit every shipped default fit again into a temporary folder and compare with the shipped file."""
-    import json
 
     items = []
     with tempfile.TemporaryDirectory(prefix="softgrip-refit-") as tmp:

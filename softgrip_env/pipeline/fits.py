@@ -23,6 +23,7 @@ from typing import Any
 from softgrip_env.calibration.data import file_sha256, read_sweep
 from softgrip_env.calibration.fit import FitConfig, fit_actuation
 from softgrip_env.fem.shipped import SweepSpec
+from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.pipeline.runner import BLOCKED, CURRENT, MISSING, NEEDS_CHANGE, STALE, Item, Tree
@@ -108,8 +109,8 @@ def next_version_name(fitted_dir: Path, file_name: str) -> str:
 
 def refit(tree: Tree, target: FitTarget, out_path: Path) -> dict[str, Any]:
     """Fit ``target`` again from the tree's sweeps; writes ``out_path`` (+ PNG) and returns the document."""
+    # each stage loads its subsystem only when it runs
     from softgrip_env.calibration.command import fitted_document, plot_fit
-    from softgrip_env.io_utils import atomic_write_json
 
     sweeps = [read_sweep(p) for p in target.sweep_paths(tree)]
     cfg = FitConfig(finger_model=target.finger_model)

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -59,7 +60,6 @@ def _cols(tree: Tree, spec: SweepSpec) -> dict[str, np.ndarray] | None:
     path = sweep_path(tree, spec)
     if not path.exists():
         return None
-    import csv
 
     with path.open() as fh:
         rows = list(csv.DictReader(fh))

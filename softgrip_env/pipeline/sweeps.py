@@ -57,7 +57,7 @@ class SweepsStage:
                 if not i.ok:
                     i.reason += "; solve with --run-fem"
             return items
-        from softgrip_env.fem.sweep_runner import run_and_write
+        from softgrip_env.fem.sweep_runner import run_and_write  # the FEM (the fem extra) loads only for a FEM run
 
         by_name = {tree.rel(sweep_path(tree, s)): s for s in shipped_specs()}
         for i in items:

@@ -23,6 +23,7 @@ from typing import Any
 from softgrip_env import units
 from softgrip_env.calibration.data import file_sha256, read_sweep
 from softgrip_env.fem.shipped import SweepSpec
+from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.pipeline.runner import CURRENT, MISSING, NEEDS_CHANGE, STALE, Item, Tree
 from softgrip_env.pipeline.sweeps import sweep_path
@@ -78,9 +79,8 @@ def _target_force(tree: Tree) -> tuple[float, dict[str, Any]]:
 
 
 def _lifting_ball_density(tree: Tree) -> tuple[float, dict[str, Any]]:
-    from softgrip_env.envs.lifting_ball import GRIP_SAFETY_FACTOR
-    from softgrip_env.geometry.gripper import GripperGeometry
-    from softgrip_env.mjcf.actuation import ActuationParams
+    from softgrip_env.envs.lifting_ball import GRIP_SAFETY_FACTOR  # each stage loads its subsystem only when it runs
+    from softgrip_env.mjcf.actuation import ActuationParams  # each stage loads its subsystem only when it runs
 
     f, src = fem_contact_force_n(tree, SweepSpec("paper", 30.0), 20.0)
     g = GripperGeometry()
@@ -92,9 +92,8 @@ def _lifting_ball_density(tree: Tree) -> tuple[float, dict[str, Any]]:
 
 
 def _grasp_density_max(tree: Tree) -> tuple[float, dict[str, Any]]:
-    from softgrip_env.envs.grasp import DEFAULT_RADIAL_SPACING_M
-    from softgrip_env.envs.objects import ObjectDistribution
-    from softgrip_env.geometry.gripper import GripperGeometry
+    from softgrip_env.envs.grasp import DEFAULT_RADIAL_SPACING_M  # each stage loads its subsystem only when it runs
+    from softgrip_env.envs.objects import ObjectDistribution  # each stage loads its subsystem only when it runs
 
     spacing_mm = round(DEFAULT_RADIAL_SPACING_M / units.MM, 6)
     f, src = fem_contact_force_n(tree, SweepSpec("paper", spacing_mm), 60.0)
@@ -112,19 +111,20 @@ def _grasp_density_max(tree: Tree) -> tuple[float, dict[str, Any]]:
 
 
 def _code_target_force() -> float:
-    from softgrip_env.envs.static_ball import DEFAULT_TARGET_FORCE_N
+    from softgrip_env.envs.static_ball import DEFAULT_TARGET_FORCE_N  # each stage loads its subsystem only when it runs
 
     return DEFAULT_TARGET_FORCE_N
 
 
 def _code_lifting_density() -> float:
+    # each stage loads its subsystem only when it runs
     from softgrip_env.envs.lifting_ball import DEFAULT_BALL_DENSITY_KG_M3
 
     return DEFAULT_BALL_DENSITY_KG_M3
 
 
 def _code_grasp_density() -> float:
-    from softgrip_env.envs.objects import ObjectDistribution
+    from softgrip_env.envs.objects import ObjectDistribution  # each stage loads its subsystem only when it runs
 
     return ObjectDistribution().density_kg_m3[1]
 

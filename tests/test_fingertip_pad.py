@@ -19,7 +19,6 @@ from softgrip_env.calibration.fingertip_pad_files import (
     load_fitted_pad,
 )
 from softgrip_env.calibration.fingertip_pad_fit import (
-    EQUILIBRIUM_RTOL,
     PadFitConfig,
     PadFitError,
     PlateRig,
@@ -158,12 +157,23 @@ def test_grasp_force_follows_the_fitted_law_up_to_the_inverse_weight_drift(finge
         assert force == pytest.approx(law / (1.0 + drift), rel=2e-3)
 
 
+PAD_MAX_ABS_ERROR_M = 5e-6
+"""Bound on |MuJoCo - analytic| pad deflection at every fitted load: 0.4 % of the 1.3-1.4 mm
+deflection at the full 20 N load and 1/150 of the pad's 0.75 mm wall, so the law is followed to well
+below the size of anything it is asked to resolve (calibration/fingertip_pad.md measures 4.4 um at
+most, 0 kPa pad at 0.035 N)."""
+PAD_MAX_REL_ERROR = 0.02
+"""Bound on the relative deflection error from the second fitted load (0.14 N) up: a fifth of the
+validation's 10 % contact-force threshold, so the pad law uses little of the grasp's force budget.
+At the smallest load (0.035 N, deflection 0.02-0.14 mm) only the absolute bound applies: there a few
+micrometres are several percent (calibration/fingertip_pad.md measures 1.1 % at most from 0.14 N on)."""
+
+
 @pytest.mark.parametrize("p1_pa", SHIPPED_INITIAL_PRESSURES_PA)
-def test_fitted_law_reproduces_the_analytic_deflection_within_the_stored_error(p1_pa):
-    """Re-simulating the plate rig with the shipped law gives deflections within the fitted file's
-    max absolute and relative error of the analytic model (recomputed here). Slack: the rig's
-    equilibrium tolerance, which bounds the force error by EQUILIBRIUM_RTOL and so the deflection
-    error by EQUILIBRIUM_RTOL times the deflection (the curve's log-slope dln b/dln F is below 1)."""
+def test_fitted_law_reproduces_the_analytic_deflection_within_fixed_bounds(p1_pa):
+    """Re-simulating the plate rig with the shipped law gives deflections within 5 um of the analytic
+    model (recomputed here) at every fitted load, and within 2 % from 0.14 N up (bounds above, fixed
+    rather than read from the file, so a worse refit fails)."""
     doc = _fitted_doc(p1_pa)
     pad = load_fingertip_pad(fitted_pad_path(p1_pa))
     cfg = _config_from_doc(doc)
@@ -172,9 +182,11 @@ def test_fitted_law_reproduces_the_analytic_deflection_within_the_stored_error(p
     rig = PlateRig(pad, loads, timestep_s=cfg.timestep_s)
     simulated = rig.equilibrium_penetrations_m(pad, analytic)
     err = simulated - analytic
-    slack = 2.0 * EQUILIBRIUM_RTOL * analytic
-    assert np.all(np.abs(err) <= doc["error"]["max_abs_m"] + slack)
-    assert np.all(np.abs(err / analytic) <= doc["error"]["max_rel"] + slack / analytic)
+    assert np.abs(err).max() <= PAD_MAX_ABS_ERROR_M, (p1_pa, np.abs(err).max())
+    above = loads >= 0.1
+    assert above.sum() == len(loads) - 1  # every load but the smallest, 0.035 N
+    rel = np.abs(err[above] / analytic[above])
+    assert rel.max() <= PAD_MAX_REL_ERROR, (p1_pa, rel.max())
 
 
 def test_rig_refuses_a_contact_that_involves_no_pad(pad):

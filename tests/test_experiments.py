@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from softgrip_env import paths
+from softgrip_env.calibration.data import read_sweep
+from softgrip_env.calibration.params import default_actuation
 from softgrip_env.calibration.surrogates import surrogates_for
 from softgrip_env.cli import main as cli_main
 from softgrip_env.experiments.lift_map import LiftMapConfig, run_lift_map
@@ -19,6 +21,7 @@ from softgrip_env.experiments.lifting_ball import LiftConfig, reproduce, run_lif
 from softgrip_env.experiments.parametric_study import StaticBallStudyConfig, run_static_ball_study
 from softgrip_env.experiments.study_command import write_lift_map_outputs
 from softgrip_env.experiments.study_outputs import results_csv, write_study_outputs
+from softgrip_env.geometry.gripper import STEEL_DENSITY_KG_M3
 from softgrip_env.mjcf.control import SimulationUnstable
 
 # (lower, upper] first-contact brackets stated by Jo & Ngu (2024) with 5 kPa steps
@@ -223,10 +226,21 @@ def test_lift_files_hold_one_csv_row_per_sample_and_the_plot_at_its_figure_size(
 
 def test_lift_map_marks_balls_wider_than_the_opening_and_writes_a_heat_map(tmp_path):
     """A 62 mm ball does not fit at RS 30 mm (radius >= RS): not applicable, no minimum pressure; the
-    50 mm ball runs. The CSVs hold one row per point and per pair, the PNG is 6 x 4.5 in at 110 dpi."""
+    50 mm steel ball runs and, with gravity, is not lifted at 40 kPa, so it has no minimum pressure
+    either. Independent of the run: the FEM's contact force at RS 30 mm and 40 kPa with friction 0.8
+    carries 3 x 0.8 x 0.33 N = 0.80 N, a sixth of the steel ball's 5.0 N weight (rho g pi d^3 / 6).
+    The CSVs hold one row per point and per pair, the PNG is 6 x 4.5 in at 110 dpi."""
     from PIL import Image
 
+    fem = read_sweep(paths.sweeps_dir() / "ball_rs30.csv")
+    (k,) = np.flatnonzero(np.isclose(fem.pressure_pa, 40e3))
+    friction = default_actuation("chain").friction
+    weight_n = STEEL_DENSITY_KG_M3 * 9.80665 * math.pi * 0.050**3 / 6.0
+    # a factor of 2 below the weight: far outside what the fast model's fit error could bridge
+    assert 3 * friction * fem.contact_force_n[k] < 0.5 * weight_n
+
     cfg = LiftMapConfig.coarse(spacings_m=(0.030,), ball_diameters_m=(0.050, 0.062), pressures_pa=(40e3,))
+    assert cfg.run.gravity and cfg.run.ball_density_kg_m3 == STEEL_DENSITY_KG_M3  # the case reasoned above
     res = run_lift_map(cfg, progress=False)
     by_d = {r["ball_diameter_mm"]: r for r in res.rows}
     assert by_d[62.0]["applicable"] == 0 and res.min_pressure_kpa[(30.0, 62.0)] is None
@@ -238,11 +252,11 @@ def test_lift_map_marks_balls_wider_than_the_opening_and_writes_a_heat_map(tmp_p
         ("50", "40", "1"),
         ("62", "40", "0"),
     ]
-    assert rows[1]["lifted"] == "" and rows[0]["lifted"] in ("0", "1")
+    assert rows[1]["lifted"] == "" and rows[0]["lifted"] == "0"
     with open(tmp_path / "min_lift_pressure.csv", newline="") as fh:
         mins = list(csv.DictReader(fh))
     assert [(r["ball_diameter_mm"], r["min_lift_pressure_kpa"]) for r in mins] == [
-        ("50", "" if by_d[50.0]["lifted"] == 0 else "40"),
+        ("50", ""),
         ("62", ""),
     ]
     with Image.open(tmp_path / "lift_map.png") as im:
@@ -259,6 +273,21 @@ def test_lift_map_runs_with_the_runs_gravity_setting(gravity):
     cfg = LiftMapConfig.coarse(spacings_m=(0.030,), ball_diameters_m=(0.050,), pressures_pa=(20e3,), run=run)
     (row,) = run_lift_map(cfg, progress=False).rows
     assert row["lifted"] == int(not gravity)
+
+
+def test_without_gravity_the_minimum_lift_pressure_is_the_fems_first_contact_pressure():
+    """In the paper's load case (no gravity) any grip lifts the ball, so the lowest pressure of the map
+    that lifts it is the first one at which the FEM's finger touches it: at RS 30 mm the FEM has no
+    contact at 15 kPa and contact at 20 kPa (the paper's 15-20 kPa bracket), so of 15 and 20 kPa the
+    minimum is 20 kPa. The expected value comes from the FEM sweep, not from the run."""
+    fem = read_sweep(paths.sweeps_dir() / "ball_rs30.csv")
+    expected_kpa = min(p for p, f in zip(fem.pressure_pa, fem.contact_force_n, strict=True) if f > 0) / 1e3
+    assert expected_kpa == 20.0
+    run = LiftConfig.coarse(gravity=False)
+    cfg = LiftMapConfig.coarse(spacings_m=(0.030,), ball_diameters_m=(0.050,), pressures_pa=(15e3, 20e3), run=run)
+    res = run_lift_map(cfg, progress=False)
+    assert [r["lifted"] for r in res.rows] == [0, 1]
+    assert res.min_pressure_kpa[(30.0, 50.0)] == pytest.approx(expected_kpa, abs=1e-9)  # kPa, exact grid value
 
 
 def test_lift_map_runs_use_the_maps_finger_model_and_refuse_another():

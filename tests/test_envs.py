@@ -705,7 +705,9 @@ def _holding_capacity_n(pressure_pa: float) -> float:
         obs, *_ = env.step(policy(obs, step))
         step += 1
     pull_n, capacity_n = 0.0, 0.0
-    while True:
+    # bounded by the episode: 2000 steps in all, so the pull reaches about 19 N, over ten times the
+    # 1.4 N the FEM's 60 kPa grip carries by friction (3 x 0.8 x 0.60 N)
+    for _ in range(env.spec.max_episode_steps - step):
         pull_n += 0.5 * u.ctrl_dt_s
         d.xfrc_applied[u.queries.ball_body_id, 2] = -pull_n
         obs, _, terminated, _, info = env.step(policy(obs, step))
@@ -713,6 +715,10 @@ def _holding_capacity_n(pressure_pa: float) -> float:
         if info["object_height_m"] < lifting_ball.SUCCESS_HEIGHT_M or terminated:
             return capacity_n
         capacity_n = max(capacity_n, float(sum(d.sensordata[a + 3] for a in adr)))
+    raise AssertionError(
+        f"the ball was still lifted under a {pull_n:.2f} N downward pull at {pressure_pa / 1e3:g} kPa "
+        f"after {step} steps: the pull does not reach the ball, or the grip holds more than any load tried"
+    )
 
 
 def _lift_ball_of_weight(pressure_pa: float, weight_n: float) -> bool:

@@ -270,7 +270,7 @@ def _first_success(env: gym.Env, policy, seeds: range) -> tuple[int, dict, list[
                 return seed, info, infos
             if terminated or truncated:
                 break
-    raise AssertionError(f"no success on seeds {seeds}")
+    raise AssertionError(f"the policy reported is_success on none of the seeds {list(seeds)}")
 
 
 def test_pick_place_success_is_a_one_second_stay_within_the_tolerance_of_the_goal():

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import mujoco
 import numpy as np
@@ -93,3 +94,73 @@ def test_softgrip_build_assets_regenerates_the_checked_in_models_and_meshes(tmp_
         new_mesh, old_mesh = (trimesh.load(d / "meshes" / name, process=False) for d in (tmp_path, shipped))
         np.testing.assert_array_equal(new_mesh.vertices, old_mesh.vertices, err_msg=name)
         np.testing.assert_array_equal(new_mesh.faces, old_mesh.faces, err_msg=name)
+
+
+def _fem_row_at(path, pressure_kpa: float) -> dict[str, float]:
+    """The shipped FEM sweep's row at ``pressure_kpa`` (columns as written: mm, N, kPa)."""
+    with path.open(newline="") as fh:
+        (row,) = [r for r in csv.DictReader(fh) if float(r["pressure_kpa"]) == pressure_kpa]
+    return {k: float(v) for k, v in row.items() if k != "case"}
+
+
+def test_softgrip_lift_reports_the_papers_quantities_for_both_load_cases(tmp_path, capsys):
+    """``softgrip lift`` (20 kPa, RS 30 mm, chain, no video), the README's main job, states the paper's
+    quantities in lift.json, report.md and the time series, with physically sensible values:
+
+    - no gravity (the paper's static case): MuJoCo and FEM both lift the ball (the plate carries
+      nothing), it rises straight up (average displacement = rise: the grip is three-fold symmetric),
+      the rise is within a factor of 2 of the FEM's tens of micrometres (the chain is fitted to the tip
+      motion and contact onset, not to this second-order rise), and the fingers' maximum deformation
+      is within 1.05 mm of the FEM's: twice the fit's free-tip tolerance (2 % of the FEM's 26.2 mm tip
+      at 60 kPa), the tip fit plus the different surface samples (chain link points against FEM nodes);
+    - with gravity: neither lifts the 50 mm steel ball, and in MuJoCo's settled grip the plate's force
+      plus the fingers' vertical force equals the closed-form weight rho g pi d^3 / 6 = 5.04 N within
+      0.1 % (static equilibrium; the ball creeps at under 1 um/s);
+    - the FEM columns are the shipped sweeps' 20 kPa rows, not a rerun.
+    """
+    assert main(["lift", "--no-video", "--out", str(tmp_path)]) == 0
+    for name in ("lift_timeseries.csv", "lift_plots.png", "report.md", "manifest.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    doc = json.loads((tmp_path / "lift.json").read_text())
+    assert (doc["pressure_kpa"], doc["spacing_mm"], doc["finger_model"]) == (20.0, 30.0, "chain")
+    fem_files = {"no_gravity": paths.sweeps_dir() / "free_ball_rs30.csv"}
+    fem_files["gravity"] = paths.sweeps_dir() / "physical" / "free_ball_rs30.csv"
+    for case, path in fem_files.items():
+        fem, want = doc["load_cases"][case]["fem"], _fem_row_at(path, 20.0)
+        for key, column in [
+            ("ball_rise_mm", "ball_rise_mm"),
+            ("ball_avg_displacement_mm", "ball_avg_displacement_mm"),
+            ("ball_plate_force_n", "ball_plate_force_n"),
+            ("finger_max_deformation_mm", "max_total_deformation_mm"),
+        ]:
+            assert fem[key] == pytest.approx(want[column], rel=1e-9), (case, key)  # copied, not recomputed
+
+    paper_mj, paper_fem = doc["load_cases"]["no_gravity"]["mujoco"], doc["load_cases"]["no_gravity"]["fem"]
+    assert paper_mj["lifted"] and paper_fem["lifted"] and paper_mj["ball_plate_force_n"] == 0.0
+    assert paper_mj["contact_force_per_finger_n"] > 0.0  # only the fingers can have moved it
+    assert paper_mj["ball_avg_displacement_mm"] == pytest.approx(paper_mj["ball_rise_mm"], rel=1e-3)
+    assert 0.5 * paper_fem["ball_rise_mm"] < paper_mj["ball_rise_mm"] < 2.0 * paper_fem["ball_rise_mm"]
+    deformation_tol_mm = 2 * 0.02 * 26.23  # 2 x the fit's free-tip tolerance (mm)
+    assert abs(paper_mj["finger_max_deformation_mm"] - paper_fem["finger_max_deformation_mm"]) < deformation_tol_mm
+
+    grav_mj, grav_fem = doc["load_cases"]["gravity"]["mujoco"], doc["load_cases"]["gravity"]["fem"]
+    assert not grav_mj["lifted"] and not grav_fem["lifted"]
+    weight_n = 7850.0 * 9.81 * math.pi * 0.050**3 / 6.0  # the paper's steel ball; MuJoCo's default g
+    assert grav_mj["ball_speed_at_end_mm_s"] < 1e-3
+    assert grav_mj["ball_plate_force_n"] + grav_mj["fingers_lift_force_n"] == pytest.approx(weight_n, rel=1e-3)
+
+    with (tmp_path / "lift_timeseries.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for case, summary in (("no_gravity", paper_mj), ("gravity", grav_mj)):
+        last = [r for r in rows if r["load_case"] == case][-1]
+        assert float(last["pressure_cmd_kpa"]) == 20.0
+        assert float(last["ball_dz_mm"]) == pytest.approx(summary["ball_rise_mm"], abs=1e-6)  # 6 decimals
+        assert float(last["finger_max_deformation_mm"]) == pytest.approx(
+            summary["finger_max_deformation_mm"],
+            abs=1e-4,  # written to 4 decimals
+        )
+    report = (tmp_path / "report.md").read_text()
+    for quantity in ("ball rise (mm", "ball average displacement (mm)", "finger maximum deformation (mm)"):
+        assert quantity in report, quantity
+    (lifted_line,) = [line for line in report.splitlines() if line.startswith("| lifted")]
+    assert [c.strip() for c in lifted_line.strip("|").split("|")[1:]] == ["yes", "yes", "no", "no"]

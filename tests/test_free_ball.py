@@ -1,19 +1,18 @@
 """The paper's lifting-ball case as the paper ran it: the ball free on the plate, the mount fixed.
 
-Cost: about 10 s (four short chain and rod runs without video, one command run).
+Cost: about 8 s (four short chain and rod runs without video). ``softgrip lift`` itself is run end to
+end in test_commands_end_to_end.py.
 """
 
 from __future__ import annotations
 
 import csv
-import json
 
 import mujoco
 import numpy as np
 import pytest
 
 from softgrip_env import units
-from softgrip_env.cli import main
 from softgrip_env.experiments.free_ball import FreeBallConfig, fem_reference, fem_sweep_path, run_free_ball
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.builder import build_model
@@ -71,16 +70,3 @@ def test_the_fem_reference_between_two_sweep_rows_is_their_linear_interpolation(
     expected = 0.5 * (float(rows[20.0]["ball_rise_mm"]) + float(rows[25.0]["ball_rise_mm"]))
     assert mid["ball_rise_mm"] == pytest.approx(expected, rel=1e-12)
     assert mid["pressure_note"].startswith("interpolated")
-
-
-def test_softgrip_lift_reports_mujoco_beside_the_fem_for_both_load_cases(tmp_path, capsys):
-    assert main(["lift", "--no-video", "--out", str(tmp_path)]) == 0
-    doc = json.loads((tmp_path / "lift.json").read_text())
-    for case in ("no_gravity", "gravity"):
-        row = doc["load_cases"][case]
-        for side in ("mujoco", "fem"):
-            assert np.isfinite(row[side]["ball_avg_displacement_mm"]) and isinstance(row[side]["lifted"], bool)
-    # the paper's result holds in the paper's load case, in both models of it
-    assert doc["load_cases"]["no_gravity"]["mujoco"]["lifted"] and doc["load_cases"]["no_gravity"]["fem"]["lifted"]
-    for name in ("lift_timeseries.csv", "lift_plots.png", "report.md", "manifest.json"):
-        assert (tmp_path / name).stat().st_size > 0, name

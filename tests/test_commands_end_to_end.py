@@ -148,6 +148,8 @@ def test_softgrip_lift_reports_the_papers_quantities_for_both_load_cases(tmp_pat
     weight_n = 7850.0 * 9.81 * math.pi * 0.050**3 / 6.0  # the paper's steel ball; MuJoCo's default g
     assert grav_mj["ball_speed_at_end_mm_s"] < 1e-3
     assert grav_mj["ball_plate_force_n"] + grav_mj["fingers_lift_force_n"] == pytest.approx(weight_n, rel=1e-3)
+    # the README's lifting-ball row, to the digits it quotes: 0.036 mm rise, 4.95 N on the plate
+    assert round(paper_mj["ball_rise_mm"], 3) == 0.036 and round(grav_mj["ball_plate_force_n"], 2) == 4.95
 
     with (tmp_path / "lift_timeseries.csv").open(newline="") as fh:
         rows = list(csv.DictReader(fh))

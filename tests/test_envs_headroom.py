@@ -298,7 +298,7 @@ def test_disturbed_lift_impulses_jerk_the_servo_target_only_inside_the_drawn_win
     times, jump_m = [], 0.0
     for k in range(int(info["disturbance_end_s"] / u.ctrl_dt_s) + 10):
         _, _, _, _, info = env.step(a)
-        ctrl_m = float(u.data.ctrl[u._lift_id])
+        ctrl_m = float(u.data.ctrl[u.queries.mount_lift_id])
         if info["impulse"]:
             times.append(k * u.ctrl_dt_s)
             # 1e-15 m: the same float64 addition (inside the slide's range, so no clipping)

@@ -10,6 +10,7 @@ import pytest
 import softgrip_env  # noqa: F401  (registers the tasks)
 from softgrip_env.envs.base import OBSERVATION_BOUNDS
 from softgrip_env.envs.registration import ENV_IDS
+from softgrip_env.mjcf import names
 from softgrip_env.mjcf.queries import GripperQueries
 
 STEPS = 25
@@ -22,10 +23,13 @@ def _expected_parts(env, data: mujoco.MjData) -> dict[str, np.ndarray]:
     u, q = env.unwrapped, GripperQueries(env.unwrapped.model)
     mount = data.xpos[q.mount_body_id]
     velocity = np.zeros(3)
-    if u._obj_dof >= 0:
-        velocity = data.qvel[u._obj_dof : u._obj_dof + 3].copy()
+    m = u.model
+    free = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, names.BALL_FREEJOINT)
+    if free >= 0:
+        dof = int(m.jnt_dofadr[free])
+        velocity = data.qvel[dof : dof + 3].copy()
         if u.HAS_LIFT:
-            velocity[2] -= data.qvel[u._slide_dof]
+            velocity[2] -= data.qvel[m.joint(names.MOUNT_SLIDE).dofadr[0]]
     parts = {
         "chamber_pressure_fraction": q.chamber_pressures_pa(data) / u.max_pressure_pa,
         "bend_angle_rad": q.bend_angles_rad(data),

@@ -13,6 +13,7 @@ from gymnasium.vector import AutoresetMode
 import softgrip_env  # noqa: F401  (registers the tasks)
 from softgrip_env.envs.registration import BATCHED_ENV_IDS
 from softgrip_env.envs.vector import GraspVectorEnv, LiftingBallVectorEnv, SoftGripVectorEnv
+from softgrip_env.mjcf import names
 
 FLAT_TASK_IDS = ("SoftGrip/StaticBall-v0", "SoftGrip/LiftingBall-v0", "SoftGrip/Grasp-v0")
 """The tasks whose batched envs are in ``vector.py``; those of the tasks with headroom (a dict observation
@@ -128,7 +129,7 @@ def test_divergence_stays_in_its_world_and_matches_the_single_env():
     single, batched = _pair("SoftGrip/LiftingBall-v0")
     u = batched.unwrapped
     assert isinstance(u, LiftingBallVectorEnv)
-    dof = u._obj_dof
+    dof = single.envs[1].unwrapped.model.joint(names.BALL_FREEJOINT).dofadr[0]  # the object's first dof
     actions = _actions(single.action_space, 12, seed=5)
     _run_both(single, batched, actions[:10])
     single.envs[1].unwrapped.data.qvel[dof] = np.nan  # the object's velocity of world 1, in both
@@ -156,7 +157,7 @@ def test_a_lost_object_terminates_its_world_as_in_the_single_env(env_id):
     single, batched = _pair(env_id)
     u = batched.unwrapped
     assert isinstance(u, LiftingBallVectorEnv)
-    q = u.worlds[0]._obj_qpos
+    q = single.envs[2].unwrapped.model.joint(names.BALL_FREEJOINT).qposadr[0]  # the object's x position
     actions = _actions(single.action_space, 8, seed=6)
     _run_both(single, batched, actions[:5])
     single.envs[2].unwrapped.data.qpos[q] += 0.2

@@ -19,6 +19,7 @@ from softgrip_env.envs.vector_headroom import (
     StressAwareGraspVectorEnv,
 )
 from softgrip_env.experiments.headroom import BETTER_POLICIES, HEADROOM_IDS, open_loop
+from softgrip_env.mjcf import names
 
 N_WORLDS = 3
 SHORT_EPISODE_STEPS = 25
@@ -100,15 +101,19 @@ def test_random_actions_follow_single_envs_bit_for_bit_across_autoresets(env_id)
     actions = _random_actions(single.action_space, 80, seed=3)
     ends, force, impulses = 0, 0.0, 0
     partial_autoreset = False
+    ended = np.zeros(N_WORLDS, dtype=bool)  # Gymnasium's NEXT_STEP autoreset resets these worlds on the next step
     for k, a in enumerate(actions):
         if k == 10:
             mask = np.array([True, False, False])
             out_s, out_b = single.reset(options={"reset_mask": mask}), batched.reset(options={"reset_mask": mask})
             _assert_identical(out_s[0], out_b[0], "masked reset: obs")
             _assert_identical(out_s[1], out_b[1], "masked reset: info")
-        resetting = batched.unwrapped._autoreset.copy()
-        _, _, terminated, truncated, info = _step_both(single, batched, a, k)
+            ended[mask] = False  # already reset
+        resetting = ended.copy()
+        _, reward, terminated, truncated, info = _step_both(single, batched, a, k)
+        assert np.all(reward[resetting] == 0.0)  # a reset step, not a step of the episode
         partial_autoreset |= bool(resetting.any() and not resetting.all())
+        ended = terminated | truncated
         ends += int((terminated | truncated).sum())
         force = max(force, float(info["contact_force_n"].max()))
         impulses += int(info.get("impulse", np.zeros(1, dtype=bool)).sum())
@@ -232,7 +237,7 @@ def test_a_diverged_world_repeats_its_last_observation_as_the_single_env_does(en
     single env does (bit for bit), and is reset at the next step; the other worlds step on."""
     single, batched = _pair(env_id, 400)
     u = batched.unwrapped
-    dof = u._obj_dof
+    dof = single.envs[1].unwrapped.model.joint(names.BALL_FREEJOINT).dofadr[0]  # the object's first dof
     single.reset(seed=2)
     batched.reset(seed=2)
     actions = _random_actions(single.action_space, 8, seed=5)
@@ -274,8 +279,10 @@ def test_autoreset_is_next_step_and_draws_a_new_episode(env_id):
     for key in (k for k in info if k.startswith("reward_")):
         assert not info[f"_{key}"].any()  # a reset, not a step
     flat = obs["observation"] if isinstance(obs, dict) else obs
-    pressures = envs.unwrapped._obs_parts["chamber_pressure_fraction"]
-    assert np.array_equal(flat[:, pressures], np.zeros((2, 3)))  # the full-pressure action was ignored
+    offsets = np.cumsum([0, *envs.unwrapped.observation_structure.values()])
+    parts = dict(zip(envs.unwrapped.observation_structure, zip(offsets[:-1], offsets[1:], strict=True), strict=True))
+    lo, hi = parts["chamber_pressure_fraction"]
+    assert np.array_equal(flat[:, lo:hi], np.zeros((2, 3)))  # the full-pressure action was ignored
     per_episode = {
         "SoftGrip/PickPlace-v0": "load_fraction",
         "SoftGrip/StressAwareGrasp-v0": "finger_stress_limit_pa",

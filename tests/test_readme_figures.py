@@ -52,10 +52,11 @@ def _row(path: Path, pressure_kpa: float) -> dict[str, float]:
 
 
 def test_the_fems_contact_force_stays_below_0_6_n_per_finger_at_60_kpa_in_the_papers_load_case():
-    """README: "the contact forces stay below 0.6 N per finger at 60 kPa". Every paper-case ball sweep
-    at 60 kPa is below 0.6 N, and the largest (RS 30 mm, the closest spacing) rounds to 0.6 N at the
-    one digit quoted (>= 0.55 N), so the figure is the bound, not a loose one."""
-    assert "contact forces stay below 0.6 N per finger at 60 kPa" in README
+    """README: "in the paper's load case the contact forces stay below 0.6 N per finger at 60 kPa".
+    Every paper-case ball sweep at 60 kPa is below 0.6 N, and the largest (RS 30 mm, the closest
+    spacing) rounds to 0.6 N at the one digit quoted (>= 0.55 N), so the figure is the bound, not a
+    loose one."""
+    assert "in the paper's load case the contact forces stay below 0.6 N per finger at 60 kPa" in README
     forces_n = {name: _row(paths.sweeps_dir() / name, 60.0)["contact_force_n"] for name in PAPER_STATIC_BALL_SWEEPS}
     assert max(forces_n.values()) < 0.6, forces_n
     assert max(forces_n.values()) >= 0.55, forces_n
@@ -129,3 +130,12 @@ def test_the_readmes_validation_thresholds_are_the_ones_softgrip_validate_applie
     assert validation.TIP_TOL_FRACTION == pytest.approx(0.03, abs=1e-12)
     assert (validation.FORCE_TOL_FRACTION, validation.FORCE_TOL_FLOOR_N) == pytest.approx((0.10, 0.01), abs=1e-12)
     assert validation.ONSET_TOL_PA == pytest.approx(2.5e3, abs=1e-9)
+
+
+def test_the_physical_cases_contact_forces_at_60_kpa_span_the_quoted_range():
+    """README: "(... the physical case, 1.6-2.7 N ...)": the physical static-ball sweeps at 60 kPa, over
+    the three spacings, round to that range at the one decimal quoted."""
+    assert "the physical case, 1.6-2.7 N" in README
+    physical = paths.sweeps_dir() / "physical"
+    forces_n = [_row(physical / f"ball_rs{rs}.csv", 60.0)["contact_force_n"] for rs in (30, 35, 40)]
+    assert round(min(forces_n), 1) == 1.6 and round(max(forces_n), 1) == 2.7, forces_n

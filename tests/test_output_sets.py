@@ -45,11 +45,24 @@ def _litter(parent: Path) -> list[str]:
     return sorted(p.name for p in parent.rglob("*") if io_utils.STAGE_TAG in p.name)
 
 
+def _as_foreground_job() -> None:
+    """In the child, before exec: SIGINT at its default, as a shell starts a foreground command. A test
+    suite started as a background job (``cmd &`` in a script) inherits SIGINT ignored, and the command
+    would then never see the Ctrl-C these tests send."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(argv: list[str], log: Path) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(REPO), MKL_NUM_THREADS="1", OMP_NUM_THREADS="1")
     env.pop(cli.DEBUG_ENV, None)
     with log.open("w") as fh:
-        return subprocess.Popen([sys.executable, "-m", "softgrip_env.cli", *argv], stdout=fh, stderr=fh, env=env)
+        return subprocess.Popen(
+            [sys.executable, "-m", "softgrip_env.cli", *argv],
+            stdout=fh,
+            stderr=fh,
+            env=env,
+            preexec_fn=_as_foreground_job,
+        )
 
 
 def _wait_for(condition, proc: subprocess.Popen, log: Path) -> None:

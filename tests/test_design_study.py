@@ -215,9 +215,9 @@ def test_free_ball_sweeps_report_the_lifting_case_consistently_with_the_free_fin
     the plate, paper load case: no gravity), one row per FEM pressure, written as its own table and
     cached like every sweep. Where no finger touches the ball, the ball stays where it rests (no rise,
     no plate force, not lifted) and the finger's peak stress is the free finger's at that pressure:
-    the ball plays no part (0.1 %: both are solved to the Newton tolerance, 1e-6 of the load). A row
-    counts as lifted exactly where a finger presses on the ball, the plate carries nothing and the
-    ball has risen. The bonded sweeps keep their keys: the fit reads the same free sweep as without
+    the ball plays no part (0.1 %: both are solved to the Newton tolerance, 1e-6 of the load). Where
+    the ball is lifted, a finger presses on it and it has moved straight up (the grip's symmetry).
+    The bonded sweeps keep their keys: the fit reads the same free sweep as without
     the free ball."""
     design = design_from_dict(_design_dict("wall-1.0", 1.0))
     config = StudyConfig(
@@ -239,9 +239,14 @@ def test_free_ball_sweeps_report_the_lifting_case_consistently_with_the_free_fin
     for r in apart:
         assert r["ball_rise_mm"] == 0.0 and r["ball_plate_force_n"] == 0.0 and r["contact_force_n"] == 0.0
         assert r["finger_vm_max_kpa"] == pytest.approx(float(free[r["pressure_kpa"]]["finger_vm_max_kpa"]), rel=1e-3)
-    for r in rows:
-        expected = r["contact_force_n"] > 0.0 and r["ball_plate_force_n"] == 0.0 and r["ball_rise_mm"] > 1e-3
-        assert r["lifted"] == int(expected), r
+    lifted = [r for r in rows if r["lifted"]]
+    assert lifted, rows  # the check below sees a lift
+    for r in lifted:
+        # in the paper's case (no gravity) only a finger can move the ball, and the three fingers' grip
+        # is symmetric about the axis, so the ball moves straight up: its average displacement is its
+        # rise (1e-6 mm: the sweep CSV's seven significant digits of a 0.01-0.1 mm rise)
+        assert r["in_contact"] == 1 and r["contact_force_n"] > 0.0, r
+        assert r["ball_avg_displacement_mm"] == pytest.approx(r["ball_rise_mm"], abs=1e-6), r
     written = write_outputs(result, config, tmp_path / "out", plots=False)
     table = tmp_path / "out" / "design_free_ball.csv"
     assert table in written

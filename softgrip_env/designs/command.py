@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from softgrip_env.designs.cache import DiskCache
@@ -21,7 +22,6 @@ from softgrip_env.designs.engines import ENGINES, default_engine_name, make_engi
 from softgrip_env.designs.evaluate import EvaluationConfig
 from softgrip_env.designs.study import (
     DEFAULT_FEM_PRESSURES_PA,
-    SPHERE_50_MM,
     StudyConfig,
     run_study,
     write_outputs,
@@ -105,13 +105,14 @@ def run_from_args(args: argparse.Namespace) -> int:
     designs = tuple(load_design(p) for p in args.designs)
     config = StudyConfig(
         designs=designs,
-        objects=tuple(args.object) if args.object else (SPHERE_50_MM,),
         finger_model=args.finger_model,
         fem_pressures_pa=args.fem_pressures_kpa,
         ball_sweeps=args.ball_sweeps,
         free_ball_sweeps=args.free_ball_sweeps,
         evaluation=EvaluationConfig(pressures_pa=args.pressures_kpa, max_mass_kg=args.max_mass_kg),
     )
+    if args.object:  # else the study's default object
+        config = replace(config, objects=tuple(args.object))
     out = check_writable_dir(args.out, "--out")
     keep = () if args.cache is not None else (CACHE_DIR,)
     cache_dir = check_writable_dir(args.cache, "--cache") if args.cache is not None else out / CACHE_DIR

@@ -1,11 +1,12 @@
 """The hanging finger under its own weight at zero pressure: FEM against both MuJoCo fingers.
 
-    python scripts/fem_self_weight.py [--levels coarse,default]
+    python scripts/fem_self_weight.py [--levels coarse,default] [--ship]
 
 Solves the FEM half model under gravity alone (``softgrip_env.fem.self_weight``) on each mesh
-level, settles the MuJoCo fingers (chain and rod, shipped calibration, free scene, gravity on,
+level, settles the MuJoCo fingers (every model, shipped calibration, free scene, gravity on,
 zero pressure) for 1.5 s, and writes the tip displacements to ``outputs/fem_self_weight.json``
-and ``.md``.
+and ``.md``. With ``--ship`` it first writes the default-mesh record that the chain fit matches,
+``calibration/fem_sweeps/self_weight.json`` (a fitted file that used it is then stale).
 """
 
 from __future__ import annotations
@@ -50,7 +51,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--levels", default="coarse,default")
     parser.add_argument("--out", default=str(Path("outputs") / "fem_self_weight"))
+    parser.add_argument("--ship", action="store_true", help="write calibration/fem_sweeps/self_weight.json first")
     args = parser.parse_args(argv)
+    if args.ship:
+        from softgrip_env import paths
+        from softgrip_env.fem.self_weight import write_self_weight_file
+
+        target = paths.sweeps_dir() / "self_weight.json"
+        doc = write_self_weight_file(target, geometry=FingerGeometry(), material=KE_575_U, mesh_level="default")
+        print(f"wrote {target.name}: tip {[round(1e3 * v, 4) for v in doc['tip_disp_m']]} mm", flush=True)
     rows = []
     for level in args.levels.split(","):
         mesh = build_finger_mesh(FingerGeometry(), level)

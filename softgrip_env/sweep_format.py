@@ -27,3 +27,8 @@ SWEEP_COLUMNS = (
     "in_contact",
 )
 """The agreed columns, in this order: every FEM sweep starts with them (extras may follow)."""
+
+SELF_WEIGHT_FORMAT = "softgrip_env FEM self-weight v1"
+"""The ``"format"`` of a self-weight record: the FEM finger hanging under its own weight at zero
+pressure (written by ``softgrip_env.fem.self_weight.write_self_weight_file``, read by
+``softgrip_env.calibration.data.read_self_weight``)."""

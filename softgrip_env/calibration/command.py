@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from softgrip_env import paths, units
-from softgrip_env.calibration.data import Sweep, SweepFormatError, read_sweep
+from softgrip_env.calibration.data import SelfWeightTarget, Sweep, SweepFormatError, read_self_weight, read_sweep
 from softgrip_env.calibration.fit import FitConfig, FitResult, fit_actuation
 from softgrip_env.calibration.surrogates import QUANTITIES, fit_stress_surrogates
 from softgrip_env.cli_args import text_file_flag
@@ -113,8 +113,10 @@ def plot_fit(sweeps: list[Sweep], result: FitResult, path: Path, finger_model: s
     return path
 
 
-def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> dict[str, Any]:
-    """The fitted-parameter JSON document."""
+def fitted_document(
+    sweeps: list[Sweep], result: FitResult, cfg: FitConfig, self_weight: SelfWeightTarget | None = None
+) -> dict[str, Any]:
+    """The fitted-parameter JSON document (with the self-weight target the fit matched, if any)."""
     surrogates = stress_surrogates_from(sweeps)
     doc: dict[str, Any] = {
         "format": "softgrip_env fitted actuation v1",
@@ -132,6 +134,7 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
             "force_weight": cfg.force_weight,
             "max_iter": cfg.max_iter,
             **({"gravity": True} if cfg.gravity else {}),
+            **({"droop_weight": cfg.droop_weight, "droop_hold_s": cfg.droop_hold_s} if self_weight else {}),
         },
         "sweeps": [
             {
@@ -145,6 +148,19 @@ def fitted_document(sweeps: list[Sweep], result: FitResult, cfg: FitConfig) -> d
         "contact_onset_kpa": onset_table(sweeps, result),
         "residuals": residual_table(sweeps, result),
     }
+    if self_weight is not None and result.self_weight_tip_m is not None:
+        doc["self_weight"] = {
+            "file": self_weight.path.name,
+            "sha256": self_weight.sha256,
+            "fem_tip_mm": {
+                "dx": float(self_weight.tip_disp_m[0] / units.MM),
+                "dz": float(self_weight.tip_disp_m[2] / units.MM),
+            },
+            "model_tip_mm": {
+                "dx": float(result.self_weight_tip_m[0] / units.MM),
+                "dz": float(result.self_weight_tip_m[2] / units.MM),
+            },
+        }
     if surrogates is not None:
         doc["surrogates"] = surrogates.to_dict()
     return doc
@@ -164,6 +180,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--initial", type=Path, default=None, help="fitted JSON to start from (default: physical estimate)"
+    )
+    parser.add_argument(
+        "--self-weight",
+        type=Path,
+        default=None,
+        help="FEM self-weight record (JSON, e.g. calibration/fem_sweeps/self_weight.json) whose droop the fit "
+        "also matches (default: none)",
     )
 
 
@@ -199,11 +222,17 @@ def run_from_args(args: argparse.Namespace) -> int:
             ) from None
     with text_file_flag("--initial", args.initial):
         initial = load_actuation_file(args.initial) if args.initial else ActuationParams(finger_model=args.finger_model)
+    self_weight = None
+    if args.self_weight is not None:
+        try:
+            self_weight = read_self_weight(args.self_weight)
+        except SweepFormatError as exc:
+            raise ValueError(f"--self-weight: {exc}; no fitted file was written") from exc
     cfg = FitConfig(finger_model=args.finger_model, fit_fields=fields)
     t0 = time.perf_counter()
     with OutputFiles(out.parent, out.name, last=(out.name,)) as stage:
-        result = fit_actuation(sweeps, initial.replace(source=f"fitted: {out.name}"), cfg)
-        doc = fitted_document(sweeps, result, cfg)
+        result = fit_actuation(sweeps, initial.replace(source=f"fitted: {out.name}"), cfg, self_weight=self_weight)
+        doc = fitted_document(sweeps, result, cfg, self_weight)
         plot_fit(sweeps, result, stage / out.with_suffix(".png").name, args.finger_model)
         atomic_write_json(stage / out.name, doc)
     print(

@@ -22,7 +22,7 @@ import numpy as np
 
 from softgrip_env import units
 from softgrip_env.provenance import file_sha256
-from softgrip_env.sweep_format import REQUIRED_COLUMNS, SWEEP_COLUMNS
+from softgrip_env.sweep_format import REQUIRED_COLUMNS, SELF_WEIGHT_FORMAT, SWEEP_COLUMNS
 
 FEM_COLUMNS = SWEEP_COLUMNS
 """Columns every FEM sweep written by this package carries, in this order (extras may follow)."""
@@ -243,3 +243,53 @@ def _sidecar_number(config: dict[str, Any], key: str, path: Path, *, positive: b
 def sidecar_friction_coefficient(path: Path) -> float | None:
     """``config.friction_coefficient`` of the sweep's sidecar (dimensionless), None where absent."""
     return _sidecar_number(sidecar_config(path), "friction_coefficient", path, positive=False)
+
+
+MAX_SELF_WEIGHT_TIP_M = 0.05
+"""Plausibility bound on a self-weight tip displacement component (m): a finger that droops more than
+5 cm under its own weight is not a gripper finger, so a larger value is a unit slip."""
+
+
+@dataclass(frozen=True)
+class SelfWeightTarget:
+    """The FEM finger's droop under its own weight at zero pressure: what a fit can match.
+
+    Attributes:
+        path: the record it was read from.
+        tip_disp_m: tip displacement in the finger frame (x towards the gripper axis, z up), (3,) (m).
+        sha256: the record's SHA-256 (hex), for the fitted file's provenance.
+    """
+
+    path: Path
+    tip_disp_m: np.ndarray
+    sha256: str
+
+
+def read_self_weight(path: str | Path) -> SelfWeightTarget:
+    """Read a self-weight record (a JSON object with ``"format"`` :data:`SELF_WEIGHT_FORMAT` and a
+    3-element ``"tip_disp_m"`` in metres).
+
+    Raises:
+        SweepFormatError: the file is not such a record; the message names the file and the key.
+    """
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SweepFormatError(f"{path}: cannot be read as a JSON self-weight record ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != SELF_WEIGHT_FORMAT:
+        found = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        raise SweepFormatError(f"{path}: format={found!r} is not {SELF_WEIGHT_FORMAT!r}")
+    tip = doc.get("tip_disp_m")
+    ok = (
+        isinstance(tip, list)
+        and len(tip) == 3
+        and all(not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v) for v in tip)
+        and all(abs(v) <= MAX_SELF_WEIGHT_TIP_M for v in tip)
+    )
+    if not ok:
+        raise SweepFormatError(
+            f"{path}: tip_disp_m={tip!r} is invalid: valid values are 3 finite numbers (m) of magnitude at most "
+            f"{MAX_SELF_WEIGHT_TIP_M}"
+        )
+    return SelfWeightTarget(path=path, tip_disp_m=np.array(tip, dtype=float), sha256=file_sha256(path))

@@ -14,6 +14,13 @@ with the sweep's row. The residuals are
   against the FEM's ``contact_force_n``), scaled by ``force_scale_fraction`` of the largest FEM
   force, times ``force_weight``.
 
+* with a self-weight target (:class:`~softgrip_env.calibration.data.SelfWeightTarget`: the FEM
+  finger hanging under its own weight at zero pressure), the model's droop, ``dx`` and ``dz``
+  after ``droop_hold_s`` at zero pressure with gravity on, scaled like the tip residuals, times
+  ``droop_weight``. The sweeps leave gravity out; the droop is the only load in the fit that sees
+  the finger's passive stiffness against its eccentric weight, and its two rows weigh against
+  about a hundred tip and force rows, hence the weight (``droop_weight``).
+
 Contact onset is not a residual of its own: it follows from matching the tip path and the force.
 
 Friction is not fitted either: the fingers' Coulomb coefficient is the one the FEM used for the
@@ -68,7 +75,7 @@ import numpy as np
 from mujoco import minimize
 
 from softgrip_env import units
-from softgrip_env.calibration.data import Sweep
+from softgrip_env.calibration.data import SelfWeightTarget, Sweep
 from softgrip_env.checks import InvalidTypeError, check_bool, check_int, check_real
 from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
@@ -160,6 +167,13 @@ class FitConfig:
         gripper: layout for the simulations (the spacing is taken from each sweep); None: default.
         gravity: simulate with gravity, for sweeps of a load case that has it (the physical one);
             the paper's load case has none.
+        droop_weight: weight of the self-weight droop residuals relative to tip residuals, where a
+            fit is given a self-weight target. 10: measured on the chain (``chamber_midpoint``,
+            fitted to the paper's sweeps), weights 0 / 8 / 10 / 15 / 30 gave droops of +24 / +19 /
+            +17 / +13 / +6 % against the FEM's for largest contact-force errors of 0.010 /
+            0.020 / 0.024 / 0.033 / 0.057 N; at 10 every validation case still passes, at 15 the
+            40 mm ball's force does not (calibration/README.md).
+        droop_hold_s: settling time of the droop simulation from rest (s).
     """
 
     finger_model: str = registry.DEFAULT_FINGER_MODEL
@@ -175,6 +189,8 @@ class FitConfig:
     fd_step: float = 1e-4
     gripper: GripperGeometry | None = None
     gravity: bool = False
+    droop_weight: float = 10.0
+    droop_hold_s: float = 1.0
 
     def __post_init__(self) -> None:
         registry.check_name(self.finger_model)
@@ -194,7 +210,8 @@ class FitConfig:
             object.__setattr__(self, name, value)
 
         put("hold_s", check_real("hold_s", self.hold_s, 0.0, 10.0, lo_open=True, unit="s"))
-        for name in ("force_weight", "free_tip_weight", "clearance_weight"):
+        put("droop_hold_s", check_real("droop_hold_s", self.droop_hold_s, 0.0, 10.0, lo_open=True, unit="s"))
+        for name in ("force_weight", "free_tip_weight", "clearance_weight", "droop_weight"):
             put(name, check_real(name, getattr(self, name), 0.0, 1e6))
         put(
             "force_scale_fraction",
@@ -237,6 +254,9 @@ class FitResult:
     initial_objective: float
     trace: list[dict[str, Any]] = field(default_factory=list)
     start_clipped: list[dict[str, Any]] = field(default_factory=list)
+    self_weight_tip_m: np.ndarray | None = None
+    """The fitted model's droop (tip displacement at zero pressure, gravity on), (3,) (m), where
+    the fit had a self-weight target; else None."""
 
 
 class SweepSimulator:
@@ -433,10 +453,36 @@ def sweep_friction_coefficient(sweeps: list[Sweep]) -> float | None:
     return values[0] if values else None
 
 
-def _check_stable(sim: SweepSimulator, sweeps: list[Sweep], params: ActuationParams, when: str) -> list[SimulatedSweep]:
+class _WithSelfWeight:
+    """The sweeps' simulator and, after its cases, the droop: the free finger at zero pressure with
+    gravity on, settled from rest for ``cfg.droop_hold_s`` (one more entry per parameter set)."""
+
+    def __init__(self, sweeps_sim: SweepSimulator, cfg: FitConfig):
+        self.sweeps_sim = sweeps_sim
+        self.gripper = sweeps_sim.gripper
+        self.droop_sim = SweepSimulator(
+            cfg.finger_model,
+            [SweepCase(spacing_m=None, pressure_pa=np.array([0.0]))],
+            hold_s=cfg.droop_hold_s,
+            gripper=cfg.gripper,
+            gravity=True,
+        )
+
+    def run(
+        self, param_sets: list[ActuationParams], *, describe: Callable[[int, int, float], str] | None = None
+    ) -> list[list[SimulatedSweep]]:
+        n = len(self.sweeps_sim.cases)
+        droop_describe = None if describe is None else (lambda k, c, p: describe(k, n + c, p))
+        droops = self.droop_sim.run(param_sets, describe=droop_describe)
+        return [a + b for a, b in zip(self.sweeps_sim.run(param_sets, describe=describe), droops, strict=True)]
+
+
+def _check_stable(sim: Any, sweeps: list[Sweep], params: ActuationParams, when: str) -> list[SimulatedSweep]:
     """``sim.run([params])[0]``, raising :class:`CalibrationRefused` if a simulation diverged."""
 
     def describe(k: int, c: int, pressure_pa: float) -> str:
+        if c >= len(sweeps):
+            return "the self-weight droop (zero pressure, gravity on)"
         return f"the sweep {sweeps[c].path.name} at {pressure_pa / units.KPA:g} kPa"
 
     try:
@@ -455,15 +501,26 @@ def _residual_scales(sweeps: list[Sweep], cfg: FitConfig) -> tuple[float, float]
 
 
 def residual_vector(
-    sweeps: list[Sweep], simulated: list[SimulatedSweep], cfg: FitConfig, *, precontact_only: bool = False
+    sweeps: list[Sweep],
+    simulated: list[SimulatedSweep],
+    cfg: FitConfig,
+    *,
+    precontact_only: bool = False,
+    self_weight: SelfWeightTarget | None = None,
 ) -> np.ndarray:
     """Scaled residuals (see module docstring) of one parameter set.
 
     With ``precontact_only`` only the rows where the sweep has no contact count (tip and
-    clearance): the part of the response that the stiffness does not change.
+    clearance): the part of the response that the stiffness does not change. With ``self_weight``,
+    ``simulated`` holds one more entry after the sweeps' (the droop simulation), and its two droop
+    rows come last; they count in every stage.
     """
     tip_scale, force_scale = _residual_scales(sweeps, cfg)
     parts = []
+    if self_weight is not None:
+        droop = simulated[len(sweeps)].tip_disp_m[-1]
+        parts.append(cfg.droop_weight * (droop - self_weight.tip_disp_m)[[0, 2]] / tip_scale)
+        simulated = simulated[: len(sweeps)]
     for s, sim in zip(sweeps, simulated, strict=True):
         fem_force = s.contact_force_n if s.case == "ball" else None
         has_force = fem_force is not None
@@ -478,6 +535,8 @@ def residual_vector(
             # the clearance, smooth in the parameters, keeps the contact onset in its bracket
             short = np.maximum(0.0, cfg.min_clearance_m - sim.clearance_m) * free_rows
             parts.append(cfg.clearance_weight * short / tip_scale)
+    if self_weight is not None:
+        parts.append(parts.pop(0))  # the droop rows last
     return np.concatenate(parts)
 
 
@@ -525,7 +584,14 @@ def _bounds(fields: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo), np.array(hi)
 
 
-def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig, *, progress: bool = True) -> FitResult:
+def fit_actuation(
+    sweeps: list[Sweep],
+    initial: ActuationParams,
+    cfg: FitConfig,
+    *,
+    progress: bool = True,
+    self_weight: SelfWeightTarget | None = None,
+) -> FitResult:
     """Fit ``cfg.fit_fields`` of ``initial`` to ``sweeps`` (see module docstring).
 
     With free and ball sweeps and the stiffness among several fields, in three stages: (1) the
@@ -537,9 +603,11 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
         initial: starting parameters; their ``finger_model`` must be ``cfg.finger_model``.
         cfg: fit settings.
         progress: print one line per solver iteration.
+        self_weight: the FEM finger's droop under its own weight, matched with ``cfg.droop_weight``
+            (module docstring); None: no droop residual.
 
     Returns:
-        A :class:`FitResult`.
+        A :class:`FitResult` (its ``simulated`` holds the sweeps' responses only).
 
     Raises:
         CalibrationRefused: sweeps that cannot be fitted honestly (:func:`check_fittable`), or a
@@ -555,14 +623,18 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
     if mu is not None and mu != initial.friction:
         initial = initial.replace(friction=mu)
     t0 = time.perf_counter()
-    sim = SweepSimulator(
+    sweeps_sim = SweepSimulator(
         cfg.finger_model,
         [SweepCase.of(s) for s in sweeps],
         hold_s=cfg.hold_s,
         gripper=cfg.gripper,
         gravity=cfg.gravity,
     )
-    r0 = residual_vector(sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg)
+    sim: Any = sweeps_sim if self_weight is None else _WithSelfWeight(sweeps_sim, cfg)
+    sw = self_weight
+    r0 = residual_vector(
+        sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg, self_weight=sw
+    )
     current = initial
     trace: list[dict[str, Any]] = []
     clipped: list[dict[str, Any]] = []
@@ -574,7 +646,14 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
         # relative to the stiffness, so the other fields are fitted on the rows without contact
         # (tip path and clearance to the ball): cheap and well posed.
         current, t1, c1 = _least_squares(
-            sweeps, sim, cfg, tuple(f for f in fields_ if f != stiffness), current, progress, precontact_only=True
+            sweeps,
+            sim,
+            cfg,
+            tuple(f for f in fields_ if f != stiffness),
+            current,
+            progress,
+            precontact_only=True,
+            self_weight=sw,
         )
         trace += t1
         clipped += c1
@@ -589,16 +668,17 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
             current = current.replace(**{f: getattr(current, f) * scale for f in (stiffness, *_MOMENT_FIELDS)})
     # Stage 3 (or the only stage): every field on every sweep.
     if progress:
-        r2 = residual_vector(sweeps, sim.run([current])[0], cfg)
+        r2 = residual_vector(sweeps, sim.run([current])[0], cfg, self_weight=sw)
         print(f"objective before the joint fit: {0.5 * r2 @ r2:.4g}")
-    params, t3, c3 = _least_squares(sweeps, sim, cfg, fields_, current, progress)
+    params, t3, c3 = _least_squares(sweeps, sim, cfg, fields_, current, progress, self_weight=sw)
     trace += t3
     clipped += c3
     final = _check_stable(sim, sweeps, params, "at the fitted parameters")
-    r = residual_vector(sweeps, final, cfg)
+    r = residual_vector(sweeps, final, cfg, self_weight=sw)
     return FitResult(
         params=params,
-        simulated=final,
+        simulated=final[: len(sweeps)],
+        self_weight_tip_m=None if sw is None else final[len(sweeps)].tip_disp_m[-1].copy(),
         fit_time_s=time.perf_counter() - t0,
         iterations=len(trace),
         objective=float(0.5 * r @ r),
@@ -610,13 +690,14 @@ def fit_actuation(sweeps: list[Sweep], initial: ActuationParams, cfg: FitConfig,
 
 def _least_squares(
     sweeps: list[Sweep],
-    sim: SweepSimulator,
+    sim: Any,
     cfg: FitConfig,
     fields_: tuple[str, ...],
     start: ActuationParams,
     progress: bool,
     *,
     precontact_only: bool = False,
+    self_weight: SelfWeightTarget | None = None,
 ) -> tuple[ActuationParams, list[dict[str, Any]], list[dict[str, Any]]]:
     """One ``mujoco.minimize.least_squares`` solve of ``fields_`` from ``start``.
 
@@ -630,7 +711,13 @@ def _least_squares(
     def residual(X: np.ndarray) -> np.ndarray:
         params = [_from_x(X[:, k], fields_, start, length_m) for k in range(X.shape[1])]
         runs = sim.run(params)
-        return np.stack([residual_vector(sweeps, r, cfg, precontact_only=precontact_only) for r in runs], axis=1)
+        return np.stack(
+            [
+                residual_vector(sweeps, r, cfg, precontact_only=precontact_only, self_weight=self_weight)
+                for r in runs
+            ],
+            axis=1,
+        )
 
     lo, hi = _bounds(fields_)
     x_start = _to_x(start, fields_, start, length_m)

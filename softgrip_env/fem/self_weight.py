@@ -10,17 +10,27 @@ The body force ``rho g`` is a dead load (it does not follow the deformation), wi
 ``f_a = integral rho g phi_a dV`` (N) from the element's own shape functions and Gauss rule, and
 the equilibrium ``f_int(u) = f_gravity`` is solved by Newton's method on the free dofs (the load is
 small: a few iterations).
+
+:func:`write_self_weight_file` writes the result as a JSON record; the shipped one,
+``calibration/fem_sweeps/self_weight.json`` (default mesh, the paper's material), is the droop
+that the chain fit matches (``softgrip_env.calibration.data.read_self_weight``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from softgrip_env.fem.loads import gravity_load
 from softgrip_env.fem.model import FingerModel
+from softgrip_env.geometry.finger import FingerGeometry
+from softgrip_env.materials import Yeoh
+from softgrip_env.sweep_format import SELF_WEIGHT_FORMAT
 from softgrip_env.units import GRAVITY_M_S2
 
 
@@ -116,3 +126,47 @@ def solve_self_weight(
         n_dofs=mesh.n_dofs,
         wall_s=time.perf_counter() - t0,
     )
+
+
+def self_weight_document(
+    result: SelfWeightResult, *, geometry: FingerGeometry, material: Yeoh, mesh_level: str
+) -> dict[str, Any]:
+    """A JSON-ready record of ``result``: the hanging finger's tip displacement (SI) with what was
+    solved (finger geometry, material, mesh level) and the provenance record."""
+    # imported here: the FEM's file helpers load only where files are written
+    from softgrip_env.fem.sweep_files import FEM_DISTRIBUTIONS, fem_source_state
+    from softgrip_env.provenance import provenance
+
+    return {
+        "format": SELF_WEIGHT_FORMAT,
+        "description": (
+            "FEM half model of one finger hanging from the mount at zero chamber pressure under its own "
+            "weight (dead load, no ball); the tip material point's displacement in the finger frame "
+            "(x towards the gripper axis, z up)"
+        ),
+        "config": {
+            "geometry": dataclasses.asdict(geometry),
+            "material": dataclasses.asdict(material),
+            "mesh_level": mesh_level,
+            "gravity_m_s2": GRAVITY_M_S2,
+        },
+        "tip_disp_m": [float(v) for v in result.tip_disp_m],
+        "max_disp_m": result.max_disp_m,
+        "weight_n": result.weight_n,
+        "newton_iterations": result.newton_iterations,
+        "residual_ratio": result.residual_ratio,
+        "n_dofs": result.n_dofs,
+        "wall_s": result.wall_s,
+        **provenance(source=fem_source_state(), distributions=FEM_DISTRIBUTIONS),
+    }
+
+
+def write_self_weight_file(path: str | Path, *, geometry: FingerGeometry, material: Yeoh, mesh_level: str) -> dict:
+    """Solve the hanging finger on ``mesh_level`` and write its record to ``path`` atomically; the record."""
+    from softgrip_env.fem.mesh import build_finger_mesh
+    from softgrip_env.io_utils import atomic_write_json
+
+    result = solve_self_weight(FingerModel(build_finger_mesh(geometry, mesh_level), material))
+    doc = self_weight_document(result, geometry=geometry, material=material, mesh_level=mesh_level)
+    atomic_write_json(Path(path), doc)
+    return doc

@@ -9,21 +9,25 @@ where ``theta`` is the actuator's tendon length (rad): the total bend angle of t
 sum of its hinge angles), or for the rod the hinge angle of its rigid tip cap (the tip's bend
 angle). This is MuJoCo's ``gaintype="affine"`` gain, with gain 1 from the tendon to the joints.
 The bending stiffness resists it: in the chain each of ``n_links`` hinges has stiffness
-``bending_stiffness_n_m2 / link length``; in the rod it sets the Young's modulus ``E`` of the
-circular section of radius ``neutral_axis_depth_m`` (``E pi a^4 / 4 = bending_stiffness_n_m2``).
+``bending_stiffness_n_m2`` over the length of finger it stands for (``hinge_layout``: the
+chambered span or the whole length in equal parts, :mod:`softgrip_env.mjcf.finger_models.chain`);
+in the rod it sets the Young's modulus ``E`` of the circular section of radius
+``neutral_axis_depth_m`` (``E pi a^4 / 4 = bending_stiffness_n_m2``).
 
 Where the affine gain diverges
 ------------------------------
 With no other load the moment is the same along the finger, and both models bend by
-``theta = M L / EI`` over the finger length ``L`` (the chain exactly: each of its ``n`` hinges
-of stiffness ``EI n / L`` carries ``M``; the rod for small bends, and it stiffens at large
-ones). With the affine moment this gives ``theta = g0 p L / (EI - g1 p L)``: the bend stays
-finite over the command range only if
+``theta = M L / EI`` over the bending length ``L`` (the chain exactly: each of its ``n`` hinges
+of stiffness ``EI n / L`` carries ``M``, ``L`` its chambered span or its whole length; the rod
+for small bends, and it stiffens at large ones). With the affine moment this gives
+``theta = g0 p L / (EI - g1 p L)``: the bend stays finite over the command range only if
 
 ``moment_gain_per_rad_m3 < bending_stiffness_n_m2 / (L * max_pressure_pa)``
 
 (:meth:`ActuationParams.moment_gain_limit_per_rad_m3`). ``ActuationParams`` checks it for the
-default finger length; the builder checks it again for the finger it builds.
+default finger length; the builder checks it again for the finger it builds. Both use the whole
+finger length: where the chain bends over its shorter chambered span, the true pole lies higher,
+so the check errs on the safe side.
 
 Default values: a physical estimate, before calibration
 ----------------------------------------------------------
@@ -58,9 +62,13 @@ from softgrip_env.checks import InvalidTypeError, check_real
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.materials import SILICONE_STEEL_FRICTION_COEFFICIENT
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.mjcf.finger_models.chain import HINGE_LAYOUTS, LEGACY_HINGE_LAYOUT
 
 FINGER_MODELS = registry.names()
 """The registered finger models (:mod:`softgrip_env.mjcf.finger_models.registry`), the default first."""
+
+CHAIN_MODEL = "chain"
+"""The finger model with hinges along its length, the one ``hinge_layout`` applies to."""
 
 DEFAULT_MAX_PRESSURE_PA = 60e3
 """Default upper bound of the chamber pressure command (Pa): the paper's range."""
@@ -130,6 +138,12 @@ class ActuationParams:
             default the FEM's (:data:`softgrip_env.materials.SILICONE_STEEL_FRICTION_COEFFICIENT`),
             and a fit sets it to that of the FEM sweeps it is fitted to.
         max_pressure_pa: upper bound of the pressure command (Pa).
+        hinge_layout: where the chain's hinges sit in the segments they stand for, one of
+            ``HINGE_LAYOUTS`` (:mod:`softgrip_env.mjcf.finger_models.chain`); None (the default)
+            means ``"chamber_midpoint"`` for the chain. Only the chain has hinges along its length:
+            for the other models it must be None, and it is left out of their ``to_dict``. A chain
+            actuation file that leaves it out means ``"segment_start"``, the layout of every chain
+            fit before ``chain_v5.json``.
         source: where the numbers come from (a fitted file, or "physical estimate").
     """
 
@@ -147,6 +161,7 @@ class ActuationParams:
     contact_width_m: float = 0.001
     friction: float = SILICONE_STEEL_FRICTION_COEFFICIENT
     max_pressure_pa: float = DEFAULT_MAX_PRESSURE_PA
+    hinge_layout: str | None = None
     source: str = "physical estimate (softgrip_env.mjcf.actuation)"
 
     def __post_init__(self) -> None:
@@ -161,6 +176,17 @@ class ActuationParams:
             value = check_real(name, getattr(self, name), lo, hi, unit=unit, lo_open=lo_open, reason=reason)
             object.__setattr__(self, name, value)
         self.check_moment_gain(DEFAULT_FINGER_LENGTH_M)
+        layout = self.hinge_layout
+        if self.finger_model == CHAIN_MODEL:
+            if layout is None:
+                object.__setattr__(self, "hinge_layout", HINGE_LAYOUTS[0])
+            elif layout not in HINGE_LAYOUTS:
+                raise ValueError(f"hinge_layout={layout!r} is invalid: valid values are {list(HINGE_LAYOUTS)}")
+        elif layout is not None:
+            raise ValueError(
+                f"hinge_layout={layout!r} is invalid for finger_model={self.finger_model!r}: valid value is None "
+                f"(only the {CHAIN_MODEL!r} model has hinges along its length)"
+            )
 
     def moment_gain_limit_per_rad_m3(self, finger_length_m: float) -> float:
         """The pole of the affine gain for a finger of length ``finger_length_m`` (m), in m^3/rad
@@ -200,8 +226,11 @@ class ActuationParams:
         return (self.contact_dmin, self.contact_dmax, self.contact_width_m, 0.5, 2.0)
 
     def to_dict(self) -> dict[str, Any]:
-        """Field name -> value, SI, for JSON."""
-        return asdict(self)
+        """Field name -> value, SI, for JSON (``hinge_layout`` only where it applies)."""
+        data = asdict(self)
+        if data["hinge_layout"] is None:
+            del data["hinge_layout"]
+        return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ActuationParams:
@@ -261,7 +290,12 @@ def load_actuation_file(path: str | Path) -> ActuationParams:
             f"actuation file {path}: 'params' lacks the required key(s) {missing}; required: "
             f"{list(REQUIRED_FILE_PARAMS)}"
         )
-    defaulted = [f.name for f in fields(ActuationParams) if f.name not in params and f.name != "source"]
+    if params.get("finger_model") == CHAIN_MODEL:
+        # chain files written before the layout was a parameter were fitted with hinges at the
+        # segments' starts
+        params.setdefault("hinge_layout", LEGACY_HINGE_LAYOUT)
+    implied = ("source", "hinge_layout")
+    defaulted = [f.name for f in fields(ActuationParams) if f.name not in params and f.name not in implied]
     if defaulted:
         warnings.warn(
             f"actuation file {path}: 'params' leaves out {defaulted}; they take the documented defaults of "

@@ -218,7 +218,8 @@ def build_spec(
             gap.reftype = mujoco.mjtObj.mjOBJ_BODY
             gap.refname = names.BALL
             gap.intprm = [1 | 8, 1, 1] + [0] * (len(gap.intprm) - 3)
-    spec.add_text(name=CONFIG_TEXT, data=config_to_json(gripper, finger_model, scene, n_segments))
+    bounds_m = model.slice_bounds_m(gripper.finger, n_segments, params)
+    spec.add_text(name=CONFIG_TEXT, data=config_to_json(gripper, finger_model, scene, n_segments, bounds_m))
     return spec
 
 

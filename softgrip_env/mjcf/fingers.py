@@ -39,16 +39,22 @@ def max_n_links(finger: FingerGeometry) -> int:
     return math.ceil(finger.length_m / arch_m) - 1
 
 
+def uniform_slice_bounds_m(finger: FingerGeometry, n_slices: int) -> tuple[float, ...]:
+    """Arc lengths (m) that cut ``finger`` into ``n_slices`` equal slices: ``j L / n``, j = 0..n."""
+    ell = finger.length_m / n_slices
+    return tuple(j * ell for j in range(n_slices + 1))
+
+
 @lru_cache(maxsize=16)
-def surface_samples(finger: FingerGeometry, n_links: int) -> tuple[np.ndarray, ...]:
+def surface_samples(finger: FingerGeometry, bounds_m: tuple[float, ...]) -> tuple[np.ndarray, ...]:
     """Area-uniform sample points on the finger's outer and chamber surfaces, per slice (m).
 
-    ``SURFACE_SAMPLES_PER_FINGER`` points in all, spread over the slices in proportion to their
-    surface area, with a fixed seed: the fast models' analogue of the FEM's surface nodes for
-    the deformation measures.
+    The slices lie between consecutive arc lengths ``bounds_m`` (m, from 0 to the finger's length;
+    :func:`uniform_slice_bounds_m` for equal ones). ``SURFACE_SAMPLES_PER_FINGER`` points in all,
+    spread over the slices in proportion to their surface area, with a fixed seed: the fast models'
+    analogue of the FEM's surface nodes for the deformation measures.
     """
-    ell = finger.length_m / n_links
-    meshes = [ribbed_mesh(finger, s_range_m=(j * ell, (j + 1) * ell)) for j in range(n_links)]
+    meshes = [ribbed_mesh(finger, s_range_m=(a, b)) for a, b in zip(bounds_m[:-1], bounds_m[1:], strict=True)]
     areas = np.array([m.area for m in meshes])
     counts = np.maximum(1, np.round(SURFACE_SAMPLES_PER_FINGER * areas / areas.sum()).astype(int))
     return tuple(
@@ -61,13 +67,19 @@ SURFACE_SAMPLES_PER_FINGER = 600
 """Surface points per finger for the deformation measures (more changes the averages by < 1 %)."""
 
 
-@lru_cache(maxsize=16)
 def link_slices(finger: FingerGeometry, n_links: int) -> tuple:
-    """Ribbed-mesh slices of the links, their mass properties, in the finger frame (cached)."""
+    """Ribbed-mesh slices of ``n_links`` equal links and their mass properties, in the finger frame
+    (:func:`segment_slices` of :func:`uniform_slice_bounds_m`)."""
+    return segment_slices(finger, uniform_slice_bounds_m(finger, n_links))
+
+
+@lru_cache(maxsize=16)
+def segment_slices(finger: FingerGeometry, bounds_m: tuple[float, ...]) -> tuple:
+    """Ribbed-mesh slices between consecutive arc lengths ``bounds_m`` (m), each as (vertices,
+    faces, mass, centre of mass, inertia about it) in the finger frame, SI (cached)."""
     out = []
-    ell = finger.length_m / n_links
-    for j in range(n_links):
-        mesh = ribbed_mesh(finger, s_range_m=(j * ell, (j + 1) * ell))
+    for a, b in zip(bounds_m[:-1], bounds_m[1:], strict=True):
+        mesh = ribbed_mesh(finger, s_range_m=(a, b))
         mesh.density = SILICONE_DENSITY_KG_M3
         out.append(
             (

@@ -43,6 +43,19 @@ def link_visual(i: int, j: int) -> str:
     return f"finger{i}_link{j}_visual"
 
 
+def chain_root_body(i: int) -> str:
+    """Body of the chain finger's root piece, fixed to the mount (hinges at the segments' midpoints)."""
+    return f"finger{i}_root_piece"
+
+
+def chain_root_geom(i: int) -> str:
+    return f"finger{i}_root_piece_collision"
+
+
+def chain_root_visual(i: int) -> str:
+    return f"finger{i}_root_piece_visual"
+
+
 def hinge(i: int, j: int) -> str:
     return f"finger{i}_hinge{j}"
 
@@ -170,7 +183,8 @@ def pad_probe_geom(i: int) -> str:
 
 
 def link_mesh(j: int) -> str:
-    """Mesh asset with the ribbed slice carried by link ``j`` (shared by all fingers)."""
+    """Mesh asset with the chain's ``j``-th ribbed slice from the root (shared by all fingers): link
+    ``j``'s, or with hinges at the segments' midpoints, the root piece's (0) and link ``j - 1``'s."""
     return f"finger_slice{j}"
 
 

@@ -20,7 +20,7 @@ from softgrip_env.geometry.gripper import GripperGeometry
 from softgrip_env.mjcf import names
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.mjcf.finger_models.base import Segment
-from softgrip_env.mjcf.fingers import surface_samples
+from softgrip_env.mjcf.fingers import surface_samples, uniform_slice_bounds_m
 
 CONFIG_TEXT = "softgrip"
 """Name of the custom text element that carries the build configuration."""
@@ -69,10 +69,21 @@ def sensor_block(model: mujoco.MjModel, sensor_names: Sequence[str]) -> slice:
     return slice(adr[0], adr[-1] + dim[-1])
 
 
-def config_to_json(gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int) -> str:
-    """Serialise what :class:`GripperQueries` needs to rebuild the finger layout."""
+def config_to_json(
+    gripper: GripperGeometry, finger_model: str, scene: str, n_segments: int, slice_bounds_m: Sequence[float]
+) -> str:
+    """Serialise what :class:`GripperQueries` needs to rebuild the finger layout (the slice bounds:
+    :meth:`~softgrip_env.mjcf.finger_models.base.FingerModel.slice_bounds_m`, m)."""
     data = asdict(gripper)
-    return json.dumps({"gripper": data, "finger_model": finger_model, "scene": scene, "n_segments": n_segments})
+    return json.dumps(
+        {
+            "gripper": data,
+            "finger_model": finger_model,
+            "scene": scene,
+            "n_segments": n_segments,
+            "slice_bounds_m": list(slice_bounds_m),
+        }
+    )
 
 
 def read_config(model: mujoco.MjModel) -> dict:
@@ -102,6 +113,11 @@ class GripperQueries:
         self.finger_model: str = cfg["finger_model"]
         self.scene: str = cfg["scene"]
         self.n_segments: int = cfg["n_segments"]
+        # models saved before the bounds were recorded have equal slices
+        bounds = cfg.get("slice_bounds_m")
+        self.slice_bounds_m: tuple[float, ...] = (
+            uniform_slice_bounds_m(self.gripper.finger, self.n_segments) if bounds is None else tuple(bounds)
+        )
         self.n_fingers = self.gripper.n_fingers
         nf = self.n_fingers
         sid = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)  # noqa: E731
@@ -153,7 +169,7 @@ class GripperQueries:
 
     # ------------------------------------------------------------------ surface points
     def _finger_segments(self, i: int) -> list[Segment]:
-        samples = surface_samples(self.gripper.finger, self.n_segments)
+        samples = surface_samples(self.gripper.finger, self.slice_bounds_m)
         return registry.get(self.finger_model).surface_segments(
             self.model, i, self.gripper.finger, self.n_segments, samples, self._rest_body_pos_in_finger
         )

@@ -1,8 +1,9 @@
 """Stage ``fits``: the default fitted actuation file of each finger model.
 
 A fitted file is current when the sweeps it names still have the SHA-256 it recorded, they are
-current themselves (stage ``sweeps``), its fit settings (fitted fields, hold time, force
-weight, iteration limit) are today's, and its fingers' friction is the one the FEM used for those sweeps (the
+current themselves (stage ``sweeps``), so is the FEM self-weight record for a model that fits its
+droop (:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fits_self_weight`), its fit
+settings (fitted fields, hold time, force and droop weights, iteration limit) are today's, and its fingers' friction is the one the FEM used for those sweeps (the
 package's one finger-ball friction, which a fit takes from the sweeps). A fitted file never
 changes once written (task versions are defined by theirs,
 :data:`softgrip_env.envs.base.TASK_FITTED_FILES`): when the inputs moved, the new fit goes to the
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from softgrip_env.calibration.data import file_sha256, read_sweep, sidecar_friction_coefficient
+from softgrip_env.calibration.data import file_sha256, read_self_weight, read_sweep, sidecar_friction_coefficient
 from softgrip_env.calibration.fit import FitConfig, fit_actuation
 from softgrip_env.fem.shipped import SweepSpec
 from softgrip_env.io_utils import atomic_write_json
@@ -48,14 +49,24 @@ class FitTarget:
         finger_model: a registered finger model.
         file_name: the fitted file in ``calibration/fitted/``.
         sweeps: the sweeps it is fitted to, in the order the fit reads them.
+        self_weight: whether it also matches the FEM self-weight record (:data:`SELF_WEIGHT_FILE`).
     """
 
     finger_model: str
     file_name: str
     sweeps: tuple[SweepSpec, ...]
+    self_weight: bool = False
 
     def sweep_paths(self, tree: Tree) -> list[Path]:
         return [sweep_path(tree, s) for s in self.sweeps]
+
+    def self_weight_path(self, tree: Tree) -> Path | None:
+        return tree.sweeps / SELF_WEIGHT_FILE if self.self_weight else None
+
+
+SELF_WEIGHT_FILE = "self_weight.json"
+"""The FEM finger's droop under its own weight, in ``calibration/fem_sweeps/`` (written by
+``python scripts/fem_self_weight.py --ship``)."""
 
 
 PAPER_FIT_SWEEPS = (
@@ -71,20 +82,23 @@ def fit_targets() -> tuple[FitTarget, ...]:
     """The default fitted file of every finger model that has one."""
     out = []
     for name in registry.names():
-        file_name = registry.get(name).default_fitted_file
-        if file_name is not None:
-            out.append(FitTarget(name, file_name, PAPER_FIT_SWEEPS))
+        model = registry.get(name)
+        if model.default_fitted_file is not None:
+            out.append(FitTarget(name, model.default_fitted_file, PAPER_FIT_SWEEPS, model.fits_self_weight))
     return tuple(out)
 
 
-def _settings(finger_model: str) -> dict[str, Any]:
-    cfg = FitConfig(finger_model=finger_model)
-    return {
+def _settings(target: FitTarget) -> dict[str, Any]:
+    cfg = FitConfig(finger_model=target.finger_model)
+    out = {
         "fields": list(cfg.fit_fields),
         "hold_s": cfg.hold_s,
         "force_weight": cfg.force_weight,
         "max_iter": cfg.max_iter,
     }
+    if target.self_weight:
+        out.update(droop_weight=cfg.droop_weight, droop_hold_s=cfg.droop_hold_s)
+    return out
 
 
 def _why_stale(tree: Tree, target: FitTarget, doc: dict[str, Any]) -> str:
@@ -92,7 +106,7 @@ def _why_stale(tree: Tree, target: FitTarget, doc: dict[str, Any]) -> str:
     if doc.get("finger_model") != target.finger_model:
         return f"fitted for finger model {doc.get('finger_model')!r}"
     fit = doc.get("fit", {})
-    for key, wanted in _settings(target.finger_model).items():
+    for key, wanted in _settings(target).items():
         if fit.get(key) != wanted:
             return f"fit setting {key}={fit.get(key)!r}, today {wanted!r}"
     recorded = [(e.get("file"), e.get("sha256")) for e in doc.get("sweeps", [])]
@@ -102,6 +116,17 @@ def _why_stale(tree: Tree, target: FitTarget, doc: dict[str, Any]) -> str:
     for (_name, sha), path in zip(recorded, paths, strict=True):
         if sha != file_sha256(path):
             return f"{tree.rel(path)} changed since the fit (SHA-256)"
+    sw_path = target.self_weight_path(tree)
+    recorded_sw = doc.get("self_weight")
+    if sw_path is not None:
+        if not recorded_sw or recorded_sw.get("file") != sw_path.name:
+            return f"not fitted to the self-weight record {tree.rel(sw_path)}"
+        if not sw_path.exists():
+            return f"its self-weight record {tree.rel(sw_path)} is missing"
+        if recorded_sw.get("sha256") != file_sha256(sw_path):
+            return f"{tree.rel(sw_path)} changed since the fit (SHA-256)"
+    elif recorded_sw:
+        return f"fitted to the self-weight record {recorded_sw.get('file')!r}, which its model does not fit"
     frictions = {
         mu
         for p, s in zip(paths, target.sweeps, strict=True)
@@ -129,10 +154,12 @@ def refit(tree: Tree, target: FitTarget, out_path: Path) -> dict[str, Any]:
     from softgrip_env.calibration.command import fitted_document, plot_fit
 
     sweeps = [read_sweep(p) for p in target.sweep_paths(tree)]
+    sw_path = target.self_weight_path(tree)
+    self_weight = None if sw_path is None else read_self_weight(sw_path)
     cfg = FitConfig(finger_model=target.finger_model)
     initial = ActuationParams(finger_model=target.finger_model).replace(source=f"fitted: {out_path.name}")
-    result = fit_actuation(sweeps, initial, cfg, progress=tree.progress)
-    doc = fitted_document(sweeps, result, cfg)
+    result = fit_actuation(sweeps, initial, cfg, progress=tree.progress, self_weight=self_weight)
+    doc = fitted_document(sweeps, result, cfg, self_weight)
     plot_fit(sweeps, result, out_path.with_suffix(".png"), target.finger_model)
     atomic_write_json(out_path, doc)
     return doc

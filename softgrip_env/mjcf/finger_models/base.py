@@ -5,7 +5,8 @@ A finger model owns, for its kind of finger:
 * its MJCF construction (:meth:`FingerModel.add_assets`, :meth:`FingerModel.add_finger`), its
   number of segments (:meth:`FingerModel.n_segments`), its tip body (:meth:`FingerModel.tip_body`);
 * its default physics timestep and solver tolerance, and its default fitted actuation file;
-* its segment layout for the surface deformation measure (:meth:`FingerModel.surface_segments`);
+* its segment layout for the surface deformation measure (:meth:`FingerModel.slice_bounds_m`,
+  :meth:`FingerModel.surface_segments`);
 * which ``ActuationParams`` fields a fit changes by default (:attr:`FingerModel.fit_fields`) and how
   they are changed in a compiled model
   (:meth:`FingerModel.scale_bending_stiffness`, :meth:`FingerModel.set_moment_gains`,
@@ -28,6 +29,7 @@ import numpy as np
 
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.geometry.gripper import GripperGeometry
+from softgrip_env.mjcf.fingers import uniform_slice_bounds_m
 
 if TYPE_CHECKING:  # annotations only: ActuationParams checks model names against the registry
     from softgrip_env.mjcf.actuation import ActuationParams
@@ -85,6 +87,10 @@ class FingerModel:
         "neutral_axis_depth_m",
     )
     """The ``ActuationParams`` fields a calibration fits by default (its fit configuration)."""
+    fits_self_weight: ClassVar[bool] = False
+    """Whether the shipped fit also matches the FEM finger's droop under its own weight
+    (``calibration/fem_sweeps/self_weight.json``): only where the model's masses sit where the
+    finger's do, so that stiffness is what the droop measures."""
 
     # ------------------------------------------------------------------ construction
     def n_segments(self, n_links: int | None, finger: FingerGeometry) -> int:
@@ -116,6 +122,11 @@ class FingerModel:
         raise NotImplementedError
 
     # ------------------------------------------------------------------ layout
+    def slice_bounds_m(self, finger: FingerGeometry, n_segments: int, params: ActuationParams) -> tuple[float, ...]:
+        """Arc lengths (m), root to tip, between which the finger's surface moves with one segment
+        each (:meth:`surface_segments` gets one sample array per slice); equal slices by default."""
+        return uniform_slice_bounds_m(finger, n_segments)
+
     def surface_segments(
         self,
         model: mujoco.MjModel,

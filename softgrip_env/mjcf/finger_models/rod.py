@@ -207,6 +207,9 @@ class RodFinger(FingerModel):
     mjWARN_INERTIA; at 1e-5 it does not."""
     default_fitted_file = "rod_v4.json"
     stiffness_in_compiled_model = False
+    # fits_self_weight stays False: the rod's point masses sit on its axis, so only its tip cap's
+    # weight is eccentric and it droops about half as much as the FEM finger whatever its
+    # stiffness; fitting the droop would only soften it against the contact forces.
 
     def n_segments(self, n_links: int | None, finger: FingerGeometry) -> int:
         if n_links is not None:

@@ -25,6 +25,7 @@
     <mesh name="finger_slice3" content_type="model/stl" file="meshes/finger_slice3.stl"/>
     <mesh name="finger_slice4" content_type="model/stl" file="meshes/finger_slice4.stl"/>
     <mesh name="finger_slice5" content_type="model/stl" file="meshes/finger_slice5.stl"/>
+    <mesh name="finger_slice6" content_type="model/stl" file="meshes/finger_slice6.stl"/>
   </asset>
 
   <worldbody>
@@ -43,37 +44,42 @@
       <geom name="mount_plate" size="0.065 0.003" pos="0 0 0.003" type="cylinder" contype="0" mass="0.3" material="mount"/>
       <body name="finger0" pos="0.03 0 0" quat="0 0 0 1">
         <site name="finger0_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger0_link0" pos="-0.00153934 0 0">
-          <inertial pos="-0.00963338 0 -0.00450385" quat="0 0.725256 0 0.688479" mass="0.00390911" diaginertia="3.72822e-07 2.74228e-07 1.79321e-07"/>
-          <joint name="finger0_hinge0" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-          <geom name="finger0_link0_visual" pos="0.00153934 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
-          <geom name="finger0_link0_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-          <body name="finger0_link1" pos="0 0 -0.0103333">
-            <inertial pos="-0.00855088 0 -0.00549222" quat="0 0.696866 0 0.717202" mass="0.00293707" diaginertia="3.03002e-07 2.15579e-07 1.38334e-07"/>
-            <joint name="finger0_hinge1" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-            <geom name="finger0_link1_visual" pos="0.00153934 0 0.0103333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
-            <geom name="finger0_link1_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-            <body name="finger0_link2" pos="0 0 -0.0103333">
-              <inertial pos="-0.00857121 0 -0.00549687" quat="0 0.695677 0 0.718355" mass="0.00309034" diaginertia="2.99863e-07 2.19082e-07 1.40225e-07"/>
-              <joint name="finger0_hinge2" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-              <geom name="finger0_link2_visual" pos="0.00153934 0 0.0206667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
-              <geom name="finger0_link2_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-              <body name="finger0_link3" pos="0 0 -0.0103333">
-                <inertial pos="-0.00832911 0 -0.00536586" quat="0 0.700895 0 0.713264" mass="0.00280236" diaginertia="2.9228e-07 2.05776e-07 1.31812e-07"/>
-                <joint name="finger0_hinge3" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                <geom name="finger0_link3_visual" pos="0.00153934 0 0.031" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
-                <geom name="finger0_link3_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                <body name="finger0_link4" pos="0 0 -0.0103333">
-                  <inertial pos="-0.00857121 0 -0.00516667" quat="0 0.707107 0 0.707107" mass="0.00309034" diaginertia="2.99699e-07 2.1976e-07 1.41067e-07"/>
-                  <joint name="finger0_hinge4" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                  <geom name="finger0_link4_visual" pos="0.00153934 0 0.0413333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
-                  <geom name="finger0_link4_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                  <body name="finger0_link5" pos="0 0 -0.0103333">
-                    <inertial pos="-0.0104086 0 -0.00556749" quat="0 0.690889 0 0.722961" mass="0.00446385" diaginertia="3.87927e-07 2.60344e-07 1.85939e-07"/>
-                    <joint name="finger0_hinge5" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                    <geom name="finger0_link5_visual" pos="0.00153934 0 0.0516667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
-                    <geom name="finger0_link5_collision" size="0.0125 0.01 0.00380256" pos="-0.0109607 0 -0.00380256" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                    <site name="finger0_tip" size="0.0015" pos="-0.0109607 0 -0.0103333" rgba="0.1 0.8 0.1 1"/>
+        <body name="finger0_root_piece" pos="-0.0019868 0 0">
+          <inertial pos="-0.00960059 0 -0.00266689" quat="0 0.717476 0 0.696583" mass="0.0026862" diaginertia="2.5775e-07 1.70079e-07 1.07444e-07"/>
+          <geom name="finger0_root_piece_visual" pos="0.0019868 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
+          <geom name="finger0_root_piece_collision" size="0.0125 0.01 0.00325" pos="-0.0105132 0 -0.00325" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+        </body>
+        <body name="finger0_link0" pos="-0.0019868 0 -0.0065">
+          <inertial pos="-0.00782387 0 -0.00432875" quat="0 0.712135 0 0.702043" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+          <joint name="finger0_hinge0" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+          <geom name="finger0_link0_visual" pos="0.0019868 0 0.0065" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
+          <geom name="finger0_link0_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+          <body name="finger0_link1" pos="0 0 -0.009">
+            <inertial pos="-0.00839601 0 -0.00453342" quat="0 0.707572 0 0.706641" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+            <joint name="finger0_hinge1" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+            <geom name="finger0_link1_visual" pos="0.0019868 0 0.0155" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
+            <geom name="finger0_link1_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+            <body name="finger0_link2" pos="0 0 -0.009">
+              <inertial pos="-0.00779103 0 -0.0045" quat="0 0.707107 0 0.707107" mass="0.00241274" diaginertia="2.50275e-07 1.7029e-07 1.06908e-07"/>
+              <joint name="finger0_hinge2" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+              <geom name="finger0_link2_visual" pos="0.0019868 0 0.0245" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
+              <geom name="finger0_link2_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+              <body name="finger0_link3" pos="0 0 -0.009">
+                <inertial pos="-0.00839601 0 -0.00446658" quat="0 0.706641 0 0.707572" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+                <joint name="finger0_hinge3" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                <geom name="finger0_link3_visual" pos="0.0019868 0 0.0335" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
+                <geom name="finger0_link3_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                <body name="finger0_link4" pos="0 0 -0.009">
+                  <inertial pos="-0.00782387 0 -0.00467125" quat="0 0.702043 0 0.712135" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+                  <joint name="finger0_hinge4" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                  <geom name="finger0_link4_visual" pos="0.0019868 0 0.0425" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
+                  <geom name="finger0_link4_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                  <body name="finger0_link5" pos="0 0 -0.009">
+                    <inertial pos="-0.00997548 0 -0.00561129" quat="0 0.691695 0 0.722189" mass="0.00456307" diaginertia="3.96474e-07 2.68668e-07 1.92433e-07"/>
+                    <joint name="finger0_hinge5" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                    <geom name="finger0_link5_visual" pos="0.0019868 0 0.0515" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice6"/>
+                    <geom name="finger0_link5_collision" size="0.0125 0.01 0.00388589" pos="-0.0105132 0 -0.00388589" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                    <site name="finger0_tip" size="0.0015" pos="-0.0105132 0 -0.0105" rgba="0.1 0.8 0.1 1"/>
                   </body>
                 </body>
               </body>
@@ -83,37 +89,42 @@
       </body>
       <body name="finger1" pos="-0.015 0.0259808 0" quat="-0.866025 0 0 0.5">
         <site name="finger1_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger1_link0" pos="-0.00153934 0 0">
-          <inertial pos="-0.00963338 0 -0.00450385" quat="0 0.725256 0 0.688479" mass="0.00390911" diaginertia="3.72822e-07 2.74228e-07 1.79321e-07"/>
-          <joint name="finger1_hinge0" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-          <geom name="finger1_link0_visual" pos="0.00153934 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
-          <geom name="finger1_link0_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-          <body name="finger1_link1" pos="0 0 -0.0103333">
-            <inertial pos="-0.00855088 0 -0.00549222" quat="0 0.696866 0 0.717202" mass="0.00293707" diaginertia="3.03002e-07 2.15579e-07 1.38334e-07"/>
-            <joint name="finger1_hinge1" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-            <geom name="finger1_link1_visual" pos="0.00153934 0 0.0103333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
-            <geom name="finger1_link1_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-            <body name="finger1_link2" pos="0 0 -0.0103333">
-              <inertial pos="-0.00857121 0 -0.00549687" quat="0 0.695677 0 0.718355" mass="0.00309034" diaginertia="2.99863e-07 2.19082e-07 1.40225e-07"/>
-              <joint name="finger1_hinge2" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-              <geom name="finger1_link2_visual" pos="0.00153934 0 0.0206667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
-              <geom name="finger1_link2_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-              <body name="finger1_link3" pos="0 0 -0.0103333">
-                <inertial pos="-0.00832911 0 -0.00536586" quat="0 0.700895 0 0.713264" mass="0.00280236" diaginertia="2.9228e-07 2.05776e-07 1.31812e-07"/>
-                <joint name="finger1_hinge3" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                <geom name="finger1_link3_visual" pos="0.00153934 0 0.031" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
-                <geom name="finger1_link3_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                <body name="finger1_link4" pos="0 0 -0.0103333">
-                  <inertial pos="-0.00857121 0 -0.00516667" quat="0 0.707107 0 0.707107" mass="0.00309034" diaginertia="2.99699e-07 2.1976e-07 1.41067e-07"/>
-                  <joint name="finger1_hinge4" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                  <geom name="finger1_link4_visual" pos="0.00153934 0 0.0413333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
-                  <geom name="finger1_link4_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                  <body name="finger1_link5" pos="0 0 -0.0103333">
-                    <inertial pos="-0.0104086 0 -0.00556749" quat="0 0.690889 0 0.722961" mass="0.00446385" diaginertia="3.87927e-07 2.60344e-07 1.85939e-07"/>
-                    <joint name="finger1_hinge5" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                    <geom name="finger1_link5_visual" pos="0.00153934 0 0.0516667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
-                    <geom name="finger1_link5_collision" size="0.0125 0.01 0.00380256" pos="-0.0109607 0 -0.00380256" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                    <site name="finger1_tip" size="0.0015" pos="-0.0109607 0 -0.0103333" rgba="0.1 0.8 0.1 1"/>
+        <body name="finger1_root_piece" pos="-0.0019868 0 0">
+          <inertial pos="-0.00960059 0 -0.00266689" quat="0 0.717476 0 0.696583" mass="0.0026862" diaginertia="2.5775e-07 1.70079e-07 1.07444e-07"/>
+          <geom name="finger1_root_piece_visual" pos="0.0019868 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
+          <geom name="finger1_root_piece_collision" size="0.0125 0.01 0.00325" pos="-0.0105132 0 -0.00325" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+        </body>
+        <body name="finger1_link0" pos="-0.0019868 0 -0.0065">
+          <inertial pos="-0.00782387 0 -0.00432875" quat="0 0.712135 0 0.702043" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+          <joint name="finger1_hinge0" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+          <geom name="finger1_link0_visual" pos="0.0019868 0 0.0065" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
+          <geom name="finger1_link0_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+          <body name="finger1_link1" pos="0 0 -0.009">
+            <inertial pos="-0.00839601 0 -0.00453342" quat="0 0.707572 0 0.706641" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+            <joint name="finger1_hinge1" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+            <geom name="finger1_link1_visual" pos="0.0019868 0 0.0155" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
+            <geom name="finger1_link1_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+            <body name="finger1_link2" pos="0 0 -0.009">
+              <inertial pos="-0.00779103 0 -0.0045" quat="0 0.707107 0 0.707107" mass="0.00241274" diaginertia="2.50275e-07 1.7029e-07 1.06908e-07"/>
+              <joint name="finger1_hinge2" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+              <geom name="finger1_link2_visual" pos="0.0019868 0 0.0245" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
+              <geom name="finger1_link2_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+              <body name="finger1_link3" pos="0 0 -0.009">
+                <inertial pos="-0.00839601 0 -0.00446658" quat="0 0.706641 0 0.707572" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+                <joint name="finger1_hinge3" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                <geom name="finger1_link3_visual" pos="0.0019868 0 0.0335" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
+                <geom name="finger1_link3_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                <body name="finger1_link4" pos="0 0 -0.009">
+                  <inertial pos="-0.00782387 0 -0.00467125" quat="0 0.702043 0 0.712135" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+                  <joint name="finger1_hinge4" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                  <geom name="finger1_link4_visual" pos="0.0019868 0 0.0425" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
+                  <geom name="finger1_link4_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                  <body name="finger1_link5" pos="0 0 -0.009">
+                    <inertial pos="-0.00997548 0 -0.00561129" quat="0 0.691695 0 0.722189" mass="0.00456307" diaginertia="3.96474e-07 2.68668e-07 1.92433e-07"/>
+                    <joint name="finger1_hinge5" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                    <geom name="finger1_link5_visual" pos="0.0019868 0 0.0515" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice6"/>
+                    <geom name="finger1_link5_collision" size="0.0125 0.01 0.00388589" pos="-0.0105132 0 -0.00388589" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                    <site name="finger1_tip" size="0.0015" pos="-0.0105132 0 -0.0105" rgba="0.1 0.8 0.1 1"/>
                   </body>
                 </body>
               </body>
@@ -123,37 +134,42 @@
       </body>
       <body name="finger2" pos="-0.015 -0.0259808 0" quat="-0.866025 0 0 -0.5">
         <site name="finger2_root" size="0.001" rgba="0.2 0.2 0.9 1"/>
-        <body name="finger2_link0" pos="-0.00153934 0 0">
-          <inertial pos="-0.00963338 0 -0.00450385" quat="0 0.725256 0 0.688479" mass="0.00390911" diaginertia="3.72822e-07 2.74228e-07 1.79321e-07"/>
-          <joint name="finger2_hinge0" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-          <geom name="finger2_link0_visual" pos="0.00153934 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
-          <geom name="finger2_link0_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-          <body name="finger2_link1" pos="0 0 -0.0103333">
-            <inertial pos="-0.00855088 0 -0.00549222" quat="0 0.696866 0 0.717202" mass="0.00293707" diaginertia="3.03002e-07 2.15579e-07 1.38334e-07"/>
-            <joint name="finger2_hinge1" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-            <geom name="finger2_link1_visual" pos="0.00153934 0 0.0103333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
-            <geom name="finger2_link1_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-            <body name="finger2_link2" pos="0 0 -0.0103333">
-              <inertial pos="-0.00857121 0 -0.00549687" quat="0 0.695677 0 0.718355" mass="0.00309034" diaginertia="2.99863e-07 2.19082e-07 1.40225e-07"/>
-              <joint name="finger2_hinge2" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-              <geom name="finger2_link2_visual" pos="0.00153934 0 0.0206667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
-              <geom name="finger2_link2_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-              <body name="finger2_link3" pos="0 0 -0.0103333">
-                <inertial pos="-0.00832911 0 -0.00536586" quat="0 0.700895 0 0.713264" mass="0.00280236" diaginertia="2.9228e-07 2.05776e-07 1.31812e-07"/>
-                <joint name="finger2_hinge3" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                <geom name="finger2_link3_visual" pos="0.00153934 0 0.031" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
-                <geom name="finger2_link3_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                <body name="finger2_link4" pos="0 0 -0.0103333">
-                  <inertial pos="-0.00857121 0 -0.00516667" quat="0 0.707107 0 0.707107" mass="0.00309034" diaginertia="2.99699e-07 2.1976e-07 1.41067e-07"/>
-                  <joint name="finger2_hinge4" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                  <geom name="finger2_link4_visual" pos="0.00153934 0 0.0413333" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
-                  <geom name="finger2_link4_collision" size="0.0125 0.01 0.00516667" pos="-0.0109607 0 -0.00516667" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                  <body name="finger2_link5" pos="0 0 -0.0103333">
-                    <inertial pos="-0.0104086 0 -0.00556749" quat="0 0.690889 0 0.722961" mass="0.00446385" diaginertia="3.87927e-07 2.60344e-07 1.85939e-07"/>
-                    <joint name="finger2_hinge5" stiffness="0.225982" armature="1e-07" damping="0.00321952" axis="0 -1 0"/>
-                    <geom name="finger2_link5_visual" pos="0.00153934 0 0.0516667" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
-                    <geom name="finger2_link5_collision" size="0.0125 0.01 0.00380256" pos="-0.0109607 0 -0.00380256" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
-                    <site name="finger2_tip" size="0.0015" pos="-0.0109607 0 -0.0103333" rgba="0.1 0.8 0.1 1"/>
+        <body name="finger2_root_piece" pos="-0.0019868 0 0">
+          <inertial pos="-0.00960059 0 -0.00266689" quat="0 0.717476 0 0.696583" mass="0.0026862" diaginertia="2.5775e-07 1.70079e-07 1.07444e-07"/>
+          <geom name="finger2_root_piece_visual" pos="0.0019868 0 0" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice0"/>
+          <geom name="finger2_root_piece_collision" size="0.0125 0.01 0.00325" pos="-0.0105132 0 -0.00325" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+        </body>
+        <body name="finger2_link0" pos="-0.0019868 0 -0.0065">
+          <inertial pos="-0.00782387 0 -0.00432875" quat="0 0.712135 0 0.702043" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+          <joint name="finger2_hinge0" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+          <geom name="finger2_link0_visual" pos="0.0019868 0 0.0065" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice1"/>
+          <geom name="finger2_link0_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+          <body name="finger2_link1" pos="0 0 -0.009">
+            <inertial pos="-0.00839601 0 -0.00453342" quat="0 0.707572 0 0.706641" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+            <joint name="finger2_hinge1" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+            <geom name="finger2_link1_visual" pos="0.0019868 0 0.0155" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice2"/>
+            <geom name="finger2_link1_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+            <body name="finger2_link2" pos="0 0 -0.009">
+              <inertial pos="-0.00779103 0 -0.0045" quat="0 0.707107 0 0.707107" mass="0.00241274" diaginertia="2.50275e-07 1.7029e-07 1.06908e-07"/>
+              <joint name="finger2_hinge2" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+              <geom name="finger2_link2_visual" pos="0.0019868 0 0.0245" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice3"/>
+              <geom name="finger2_link2_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+              <body name="finger2_link3" pos="0 0 -0.009">
+                <inertial pos="-0.00839601 0 -0.00446658" quat="0 0.706641 0 0.707572" mass="0.00278784" diaginertia="2.75723e-07 1.94256e-07 1.22839e-07"/>
+                <joint name="finger2_hinge3" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                <geom name="finger2_link3_visual" pos="0.0019868 0 0.0335" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice4"/>
+                <geom name="finger2_link3_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                <body name="finger2_link4" pos="0 0 -0.009">
+                  <inertial pos="-0.00782387 0 -0.00467125" quat="0 0.702043 0 0.712135" mass="0.00252769" diaginertia="2.47967e-07 1.72644e-07 1.08008e-07"/>
+                  <joint name="finger2_hinge4" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                  <geom name="finger2_link4_visual" pos="0.0019868 0 0.0425" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice5"/>
+                  <geom name="finger2_link4_collision" size="0.0125 0.01 0.0045" pos="-0.0105132 0 -0.0045" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                  <body name="finger2_link5" pos="0 0 -0.009">
+                    <inertial pos="-0.00997548 0 -0.00561129" quat="0 0.691695 0 0.722189" mass="0.00456307" diaginertia="3.96474e-07 2.68668e-07 1.92433e-07"/>
+                    <joint name="finger2_hinge5" stiffness="0.190821" armature="1e-07" damping="0.00295847" axis="0 -1 0"/>
+                    <geom name="finger2_link5_visual" pos="0.0019868 0 0.0515" quat="1 0 0 0" type="mesh" contype="0" conaffinity="0" group="1" density="0" material="silicone" mesh="finger_slice6"/>
+                    <geom name="finger2_link5_collision" size="0.0125 0.01 0.00388589" pos="-0.0105132 0 -0.00388589" type="box" contype="2" conaffinity="0" condim="4" group="3" priority="1" friction="0.5" solimp="0.95 0.99" rgba="0.9 0.5 0.2 0.3" density="0"/>
+                    <site name="finger2_tip" size="0.0015" pos="-0.0105132 0 -0.0105" rgba="0.1 0.8 0.1 1"/>
                   </body>
                 </body>
               </body>
@@ -192,9 +208,9 @@
   </tendon>
 
   <actuator>
-    <general name="finger0_pressure" tendon="finger0_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.40863e-07 -1.65356e-07"/>
-    <general name="finger1_pressure" tendon="finger1_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.40863e-07 -1.65356e-07"/>
-    <general name="finger2_pressure" tendon="finger2_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.40863e-07 -1.65356e-07"/>
+    <general name="finger0_pressure" tendon="finger0_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.04715e-07 -1.4968e-07"/>
+    <general name="finger1_pressure" tendon="finger1_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.04715e-07 -1.4968e-07"/>
+    <general name="finger2_pressure" tendon="finger2_bend" ctrlrange="0 60000" ctrllimited="true" dyntype="filter" dynprm="0.05" gaintype="affine" input="pressure" gainprm="5.04715e-07 -1.4968e-07"/>
   </actuator>
 
   <sensor>
@@ -207,6 +223,6 @@
   </sensor>
 
   <custom>
-    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "chain", "scene": "free_ball", "n_segments": 6}]]></text>
+    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "chain", "scene": "free_ball", "n_segments": 6, "slice_bounds_m": [0.0, 0.0065, 0.015499999999999998, 0.0245, 0.0335, 0.042499999999999996, 0.0515, 0.062]}]]></text>
   </custom>
 </mujoco>

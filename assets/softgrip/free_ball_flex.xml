@@ -1501,6 +1501,6 @@
   </sensor>
 
   <custom>
-    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "flex", "scene": "free_ball", "n_segments": 7}]]></text>
+    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "flex", "scene": "free_ball", "n_segments": 7, "slice_bounds_m": [0.0, 0.008857142857142857, 0.017714285714285714, 0.026571428571428572, 0.03542857142857143, 0.04428571428571428, 0.053142857142857144, 0.062]}]]></text>
   </custom>
 </mujoco>

@@ -294,6 +294,6 @@
   </sensor>
 
   <custom>
-    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "rod", "scene": "lifting_ball", "n_segments": 6}]]></text>
+    <text name="softgrip"><![CDATA[{"gripper": {"finger": {"length_m": 0.062, "width_m": 0.02, "height_m": 0.025, "tip_arc_radius_m": 0.03, "wall_thickness_m": 0.001, "base_thickness_m": 0.005, "n_ribs": 8, "rib_chamber_length_m": 0.003, "rib_gap_m": 0.002, "proximal_cap_m": 0.002, "tunnel_width_m": 0.004, "tunnel_height_m": 0.002}, "n_fingers": 3, "radial_spacing_m": 0.03, "ball_diameter_m": 0.05, "ball_density_kg_m3": 7850.0, "ball_center_depth_m": 0.046, "mount_height_m": 0.2, "mount_thickness_m": 0.006, "base_plate_thickness_m": 0.01, "base_plate_half_size_m": 0.1}, "finger_model": "rod", "scene": "lifting_ball", "n_segments": 6, "slice_bounds_m": [0.0, 0.010333333333333333, 0.020666666666666667, 0.031, 0.04133333333333333, 0.051666666666666666, 0.062]}]]></text>
   </custom>
 </mujoco>

@@ -88,7 +88,7 @@ def test_surface_segments_put_the_samples_where_they_are_at_rest(finger_model):
     q = GripperQueries(m)
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
-    expected = np.concatenate(surface_samples(q.gripper.finger, q.n_segments))
+    expected = np.concatenate(surface_samples(q.gripper.finger, q.slice_bounds_m))
     for points in q.surface_points_finger_frame_m(d):
         np.testing.assert_allclose(np.sort(points, axis=0), np.sort(expected, axis=0), atol=1e-9)
 

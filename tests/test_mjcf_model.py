@@ -95,8 +95,9 @@ def test_calibrated_chain_fingers_droop_under_their_own_weight_as_an_eccentrical
     """The FEM-calibrated finger is soft (EI about 0.002 N m^2, its 5 mm base layer), and its mass
     centroid lies outboard of the bending axis, so hanging under gravity it curls inward: a
     cantilever under an axial self-weight with eccentricity e bends its tip by
-    lambda g e L^3 / (3 EI). The models match that within 40 % (6 hinges or 6 rod edges against
-    a continuous beam). (The rod carries its mass in point masses on its axis, so only its tip
+    lambda g e L^3 / (3 EI). The chain matches that within 40 % (six hinges against a continuous
+    beam, and its bending spread over the chambered span, 54 of the 62 mm, between rigid caps).
+    (The rod carries its mass in point masses on its axis, so only its tip
     cap is eccentric and it droops less: about 0.5 mm.)"""
     finger_model = "chain"
     from softgrip_env.geometry import ribbed_mesh
@@ -114,13 +115,12 @@ def test_calibrated_chain_fingers_droop_under_their_own_weight_as_an_eccentrical
 
 def test_calibrated_fingers_droop_like_the_fem_finger_under_its_own_weight():
     """Zero pressure, gravity on: the FEM finger (coarse mesh, same material and geometry) droops
-    about 1 mm inward under its own weight, so the foundation's 0.5 mm bar cannot hold for
-    fingers calibrated to it. The chain, whose link masses sit at their centroids outboard of the
-    hinges, droops within 35 % of the FEM (measured +27 %: six hinges carrying a bending
-    stiffness fitted to pressure and contact loads, not to this one; six hinges alone droop 21 %
-    more than a continuous beam of their stiffness). The rod carries its mass
-    on its axis, with only its tip cap eccentric, so it must droop less than the FEM, though
-    visibly (measured 44 % of it)."""
+    about 1 mm inward under its own weight. The chain, whose link masses sit at their centroids
+    outboard of the hinges and whose fit matches the default-mesh FEM droop (calibration/README.md),
+    droops within 20 % of the FEM (issue 12's bar; measured +18 %: its stiffness is also fitted
+    to the pressure and contact loads, and the droop residual is weighed against them). The rod
+    carries its mass on its axis, with only its tip cap eccentric, so it must droop less than the
+    FEM, though visibly (measured 44 % of it)."""
     from softgrip_env.fem.mesh import build_finger_mesh
     from softgrip_env.fem.model import FingerModel
     from softgrip_env.fem.self_weight import solve_self_weight
@@ -129,7 +129,7 @@ def test_calibrated_fingers_droop_like_the_fem_finger_under_its_own_weight():
     fem_dx_m = solve_self_weight(FingerModel(build_finger_mesh(FingerGeometry(), "coarse"), KE_575_U)).tip_disp_m[0]
     assert fem_dx_m > 0.5e-3
     chain, data = _settle(build_model(finger_model="chain", scene="free"), 0.0, duration_s=1.5)
-    assert chain[:, 0] == pytest.approx(np.full(3, fem_dx_m), rel=0.35)
+    assert chain[:, 0] == pytest.approx(np.full(3, fem_dx_m), rel=0.20)
     assert not warning_counts(data)
     rod, data = _settle(build_model(finger_model="rod", scene="free"), 0.0, duration_s=1.5)
     assert np.all((rod[:, 0] > 0.25 * fem_dx_m) & (rod[:, 0] < fem_dx_m))
@@ -272,12 +272,18 @@ def test_builder_refuses_a_moment_gain_beyond_the_pole_of_a_longer_finger():
 
 def test_chain_bend_at_rest_is_the_affine_gains_closed_form():
     """Free chain without gravity, at rest under pressure p with the gain at half its pole: the bend
-    tendon reads ``theta = g0 p L / (EI - g1 p L)`` (mjcf.actuation), twice the linear bend.
-    Tolerance 1e-6 relative: the hinges are linear springs, so only the settling in 3 s is left."""
+    tendon reads ``theta = g0 p L / (EI - g1 p L)`` (mjcf.actuation) over the chain's bending length
+    ``L`` (its chambered span with the default hinge layout), for a gain at half the pole of the
+    whole finger length. Tolerance 1e-6 relative: the hinges are linear springs, so only the
+    settling in 3 s is left."""
+    from softgrip_env.mjcf.finger_models.chain import DEFAULT_N_LINKS, hinge_spacing_m
+
     base = ActuationParams()
     pressure_pa = base.max_pressure_pa
-    length_m = FingerGeometry().length_m
-    p = base.replace(moment_gain_per_rad_m3=0.5 * base.moment_gain_limit_per_rad_m3(length_m))
+    finger = FingerGeometry()
+    p = base.replace(moment_gain_per_rad_m3=0.5 * base.moment_gain_limit_per_rad_m3(finger.length_m))
+    length_m = DEFAULT_N_LINKS * hinge_spacing_m(finger, DEFAULT_N_LINKS, p.hinge_layout)
+    assert length_m == pytest.approx(finger.distal_cap_start_m - finger.proximal_cap_m)
     m = build_model(scene="free", actuation=p)
     m.opt.gravity[:] = 0.0
     d = mujoco.MjData(m)

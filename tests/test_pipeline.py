@@ -113,3 +113,15 @@ def test_the_shipped_chain_fit_is_reproduced_bit_for_bit_by_fitting_it_again(tmp
     new = refit(tree, target, tmp_path / target.file_name)
     shipped = json.loads((tree.fitted / target.file_name).read_text())
     assert compare_fitted(new, shipped) == []
+
+
+def test_a_changed_self_weight_record_makes_only_the_chain_fit_stale(tmp_path):
+    """The chain fit matches the FEM self-weight droop (its model's fits_self_weight); the rod and
+    flex fits do not read the record, so a change to it leaves them current."""
+    tree = _copy_tree(tmp_path)
+    path = tree.sweeps / "self_weight.json"
+    path.write_text(path.read_text().replace('"description"', '"description" ', 1))
+    status = {i.name: i for i in FitsStage().check(tree)}
+    chain = status["calibration/fitted/chain_v5.json"]
+    assert chain.status == STALE and "self_weight.json changed" in chain.reason
+    assert [i.status for n, i in status.items() if n != "calibration/fitted/chain_v5.json"] == [CURRENT, CURRENT]

@@ -51,7 +51,7 @@ def _free_sweep(n_rows: int) -> Sweep:
 def _run_calibrate(tmp_path: Path, sweep: Path, initial: Path | None = None) -> tuple[int | None, str]:
     """Run ``softgrip calibrate`` in process; returns (exit code or None when it raised, message)."""
     args = argparse.Namespace(
-        sweep=[sweep], finger_model="chain", out=tmp_path / "fit.json", fields="", initial=initial
+        sweep=[sweep], finger_model="chain", out=tmp_path / "fit.json", fields="", initial=initial, self_weight=None
     )
     try:
         return command.run_from_args(args), ""
@@ -149,7 +149,8 @@ def test_a_complete_shipped_actuation_file_loads_without_a_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         loaded = load_actuation_file(paths.fitted_dir() / "chain_v3.json")
-    assert loaded.to_dict() == _shipped_params()
+    # the file predates the chain's hinge layout: leaving it out means the layout it was fitted with
+    assert loaded.to_dict() == {**_shipped_params(), "hinge_layout": "segment_start"}
 
 
 @pytest.mark.parametrize(

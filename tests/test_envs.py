@@ -747,10 +747,14 @@ def test_scripted_lift_succeeds_where_grip_friction_clearly_carries_the_weight_a
 def test_mujoco_model_of_an_env_is_the_builders_scene_plus_the_env_sensors():
     """The env compiles the builder's scene and adds only its sensors: three contact sensors (normal forces)
     and seven of the observation's kinematics (three bends, three tips, the object)."""
+    from softgrip_env.envs.base import task_fitted_file
+    from softgrip_env.mjcf.actuation import load_actuation_file
     from softgrip_env.mjcf.builder import build_model
 
     u = gym.make("SoftGrip/LiftingBall-v0").unwrapped
-    ref = build_model(finger_model="chain", scene="lifting_ball")
+    ref = build_model(
+        finger_model="chain", scene="lifting_ball", actuation=load_actuation_file(task_fitted_file("chain"))
+    )
     assert (u.model.nbody, u.model.ngeom, u.model.nu) == (ref.nbody, ref.ngeom, ref.nu)
     assert u.model.nsensor == ref.nsensor + 3 + 7
     assert u.model.opt.timestep == ref.opt.timestep

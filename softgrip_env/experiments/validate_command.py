@@ -1,8 +1,9 @@
 """``softgrip validate``: the fitted fingers against FEM cases no fit used (JSON, CSV, plot, report).
 
 Writes ``validation.json`` (every case, finger model, measure and threshold), ``validation.csv``
-(the curves), ``validation.png`` and ``report.md`` (:mod:`softgrip_env.experiments.validation`),
-with ``manifest.json``, as one output set. ``--in-sample`` adds the fitted static-ball sweeps;
+(the curves), ``validation.png``, the pull-out's ``pull_out.csv`` and ``pull_out.png`` (where its
+FEM record is shipped) and ``report.md`` (:mod:`softgrip_env.experiments.validation`), with
+``manifest.json``, as one output set. ``--in-sample`` adds the fitted static-ball sweeps;
 ``--finger-model`` (repeatable) picks the finger models (default: every one with a default fit).
 Exit status 0 whether or not the thresholds hold: the report says which do.
 """
@@ -14,11 +15,26 @@ import time
 from pathlib import Path
 
 from softgrip_env.experiments.manifest import write_manifest
-from softgrip_env.experiments.validation import plot_validation, report_markdown, run_validation, validation_csv
+from softgrip_env.experiments.validation import (
+    plot_pull_out,
+    plot_validation,
+    pull_out_csv,
+    report_markdown,
+    run_validation,
+    validation_csv,
+)
 from softgrip_env.io_utils import OutputFolder, atomic_write_json, atomic_write_text
 from softgrip_env.mjcf.finger_models import registry
 
-VALIDATION_FILES = ("validation.json", "validation.csv", "validation.png", "report.md", "manifest.json")
+VALIDATION_FILES = (
+    "validation.json",
+    "validation.csv",
+    "validation.png",
+    "pull_out.csv",
+    "pull_out.png",
+    "report.md",
+    "manifest.json",
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,6 +58,9 @@ def run_from_args(args: argparse.Namespace) -> int:
         atomic_write_text(stage / "validation.csv", validation_csv(result))
         if result["cases"]:
             plot_validation(result, stage / "validation.png")
+        if result["pull_out"]:
+            atomic_write_text(stage / "pull_out.csv", pull_out_csv(result))
+            plot_pull_out(result, stage / "pull_out.png")
         report = report_markdown(result)
         atomic_write_text(stage / "report.md", report)
         files = [p.name for p in stage.iterdir()] + ["manifest.json"]

@@ -18,6 +18,11 @@ the FEM on three measures, each with its threshold:
 
 The same comparison on the sweeps the fits did use is available (``in_sample=True``): it is what
 the fits were made to meet, a check of the machinery rather than of the fits.
+
+**Pull-out** (:mod:`softgrip_env.experiments.pull_out`): the ball pulled up the gripper axis out of
+a 40 kPa grasp at RS 30 mm, a load no fit sees. The vertical contact force on the finger (what holds
+the ball) at every lift is held to the contact-force threshold (10 % or 0.01 N) wherever the FEM
+finger touches the ball, and the peak of that force, the grip's pull-out force, is reported beside.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import SweepCase, SweepSimulator
 from softgrip_env.experiments import measured_actuator
+from softgrip_env.experiments.pull_out import PULL_OUT_FILE, read_pull_out, simulate_pull_out
 from softgrip_env.io_utils import atomic_save_png
 from softgrip_env.mjcf.actuation import default_actuation
 from softgrip_env.mjcf.finger_models import registry
@@ -203,10 +209,44 @@ def validate_case(case: ValidationCase, finger_model: str) -> dict[str, Any]:
     }
 
 
+def pull_out_path() -> Path:
+    """The FEM's pull-out record (it may not be shipped yet)."""
+    return paths.sweeps_dir() / "validation" / PULL_OUT_FILE
+
+
+def validate_pull_out(path: Path, finger_model: str) -> dict[str, Any]:
+    """Compare one finger model's default fit with the FEM's pull-out record; a JSON-ready record."""
+    record = read_pull_out(path)
+    params = default_actuation(finger_model)
+    model_f = simulate_pull_out(record, params)
+    fem_fz, mod_fz = record.contact_force_n[:, 2], model_f[:, 2]
+    touching = np.linalg.norm(record.contact_force_n, axis=1) > 0
+    tol = np.maximum(FORCE_TOL_FRACTION * np.abs(fem_fz), FORCE_TOL_FLOOR_N)
+    err = np.abs(mod_fz - fem_fz)
+    return {
+        "case": f"paper load case, RS {record.spacing_m / units.MM:g} mm, ball pulled up out of a "
+        f"{record.pressures_pa[-1] / units.KPA:g} kPa grasp",
+        "sweep": path.name,
+        "finger_model": finger_model,
+        "fitted_file": registry.get(finger_model).default_fitted_file,
+        "lift_mm": (record.lift_m / units.MM).tolist(),
+        "contact_fz_n": {"fem": fem_fz.tolist(), "model": mod_fz.tolist()},
+        "contact_fx_n": {"fem": record.contact_force_n[:, 0].tolist(), "model": model_f[:, 0].tolist()},
+        "contact_force": {
+            "pass": bool(np.all(err[touching] <= tol[touching])),
+            "largest_error_over_tolerance": float((err / tol)[touching].max()) if touching.any() else None,
+            "rows_compared": int(touching.sum()),
+        },
+        "peak_pull_force_n": {"fem": float(fem_fz.max()), "model": float(mod_fz.max())},
+    }
+
+
 def run_validation(*, in_sample: bool = False, finger_models: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Every validation case for every finger model with a default fit."""
     models = finger_models or tuple(n for n in registry.names() if registry.get(n).default_fitted_file)
     records = [validate_case(c, fm) for c in validation_cases(in_sample=in_sample) for fm in models]
+    pull = pull_out_path()
+    pull_records = [validate_pull_out(pull, fm) for fm in models] if pull.exists() else []
     return {
         "thresholds": {
             "tip": f"within {TIP_TOL_FRACTION:.0%} of the sweep's 60 kPa tip displacement at every pressure >= "
@@ -216,11 +256,9 @@ def run_validation(*, in_sample: bool = False, finger_models: tuple[str, ...] | 
             "onset": f"within {ONSET_TOL_PA / units.KPA:g} kPa",
         },
         "cases": records,
-        "missing_sweeps": missing_validation_sweeps(),
-        "not_yet_validated": [
-            "the ball pulled out of a 40 kPa grasp (force against displacement)",
-            "the physical load case",
-        ],
+        "pull_out": pull_records,
+        "missing_sweeps": missing_validation_sweeps() + ([] if pull.exists() else [pull.name]),
+        "not_yet_validated": ["the physical load case"],
     }
 
 
@@ -253,6 +291,23 @@ def report_markdown(result: dict[str, Any]) -> str:
             f"| {r['case']} | {r['finger_model']} (`{r['fitted_file']}`) | {tip} | {force} | "
             f"{mark(o['pass'])}: {fem_on} / {mod_on} |"
         )
+    if result.get("pull_out"):
+        lines += [
+            "",
+            "The ball pulled up out of the grasp (vertical contact force on the finger at every lift where the FEM "
+            "finger touches the ball, against the contact-force threshold; the peak is the grasp's pull-out force "
+            "per finger):",
+            "",
+            "| case | finger model | contact force (largest error / tolerance) | peak pull force FEM / model (N) |",
+            "| --- | --- | --- | --- |",
+        ]
+        for r in result["pull_out"]:
+            f, peak = r["contact_force"], r["peak_pull_force_n"]
+            ratio = "no rows" if f["largest_error_over_tolerance"] is None else f"{f['largest_error_over_tolerance']:.2f}"
+            lines.append(
+                f"| {r['case']} | {r['finger_model']} (`{r['fitted_file']}`) | {mark(f['pass'])}: {ratio} | "
+                f"{peak['fem']:.3f} / {peak['model']:.3f} |"
+            )
     if result["missing_sweeps"]:
         lines += ["", "Declared but not shipped yet: " + ", ".join(f"`{m}`" for m in result["missing_sweeps"]) + "."]
     lines += ["", "Not validated yet (no FEM case): " + "; ".join(result["not_yet_validated"]) + ".", ""]
@@ -289,6 +344,48 @@ def validation_csv(result: dict[str, Any]) -> str:
                 ]
             )
     return buf.getvalue()
+
+
+def pull_out_csv(result: dict[str, Any]) -> str:
+    """One row per finger model and lift of the pull-out (edge units)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["case", "finger_model", "lift_mm", "contact_fz_fem_n", "contact_fz_model_n", "contact_fx_fem_n", "contact_fx_model_n"])
+    for r in result.get("pull_out", []):
+        for k, lift in enumerate(r["lift_mm"]):
+            w.writerow(
+                [
+                    r["case"],
+                    r["finger_model"],
+                    f"{lift:g}",
+                    *(f"{r[q][side][k]:.6g}" for q in ("contact_fz_n", "contact_fx_n") for side in ("fem", "model")),
+                ]
+            )
+    return buf.getvalue()
+
+
+def plot_pull_out(result: dict[str, Any], path: Path) -> Path:
+    """The pull-out: vertical and inward contact force on the finger against the ball's lift."""
+    import matplotlib  # matplotlib: the plot extra
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # matplotlib: the plot extra
+
+    recs = result["pull_out"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    for ax, q, title in zip(axes, ("contact_fz_n", "contact_fx_n"), ("up (holds the ball)", "towards the axis"), strict=True):
+        ax.plot(recs[0]["lift_mm"], recs[0][q]["fem"], "ko", label="FEM")
+        for r in recs:
+            ax.plot(r["lift_mm"], r[q]["model"], "-", label=r["finger_model"])
+        ax.set_xlabel("ball lift (mm)")
+        ax.set_ylabel(f"contact force on the finger, {title} (N)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(recs[0]["case"] + " (markers: FEM, lines: MuJoCo)")
+    fig.tight_layout()
+    atomic_save_png(fig, path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 def plot_validation(result: dict[str, Any], path: Path) -> Path:

@@ -64,6 +64,11 @@ class Evaluation:
         contact: the contact evaluation, or None without a ball.
         min_j: smallest det F over all Gauss points, full and reduced (dimensionless).
         F: deformation gradients at the Gauss points (n_el, n_qp, 3, 3), when available.
+        plate: the base-plate contact evaluation, or None.
+        self_contact: the rib walls' self-contact evaluation, or None.
+        ball_disp_m: the free ball's vertical displacement (m); 0 for a bonded ball.
+        ball_plate_force_n: the plate's support force under the free ball (N).
+        ball_shift_m: the ball's translation the contact was evaluated with (3,) (m), None for none.
     """
 
     valid: bool
@@ -78,6 +83,7 @@ class Evaluation:
     self_contact: self_contact_mod.SelfContactEval | None = None
     ball_disp_m: float = 0.0
     ball_plate_force_n: float = 0.0
+    ball_shift_m: np.ndarray | None = None
 
 
 @dataclass
@@ -148,6 +154,10 @@ class FingerModel:
         self.material = material
         self.contact_law = contact_law
         self.free_ball = free_ball
+        self.ball_offset_m = np.zeros(3)
+        """Prescribed translation of a bonded ball from its position (finger frame, m): the load
+        parameter of a pull-out (``softgrip_env.fem.pull_out``); zero otherwise. A free ball's
+        translation is an unknown instead."""
         self.plate_law = plate_law
         self.self_contact_law = self_contact_law
         n_nodes_dofs = mesh.n_dofs
@@ -221,8 +231,7 @@ class FingerModel:
             return None
         ball = plate = None
         if self.contact_law is not None and ev.contact is not None:
-            shift = np.array([0.0, 0.0, ev.ball_disp_m]) if self.free_ball is not None else None
-            ball = contact_mod.committed_state(self.contact_law, self.mesh.outer, ev.contact, shift)
+            ball = contact_mod.committed_state(self.contact_law, self.mesh.outer, ev.contact, ev.ball_shift_m)
         if self.plate_law is not None and ev.plate is not None:
             plate = contact_mod.committed_state(self.plate_law, self.mesh.outer, ev.plate)
         return ContactHistory(ball=ball, plate=plate)
@@ -259,7 +268,7 @@ class FingerModel:
             return Evaluation(valid=False, min_j=min_j)
         hist = contact_state if contact_state is not None else ContactHistory()
         w_ball = self.ball_disp_m(u_free)
-        shift = np.array([0.0, 0.0, w_ball]) if self.free_ball is not None else None
+        shift = self._ball_shift_m(w_ball)
         ev_c = ev_p = ev_s = None
         symmetric = True
         if self.contact_law is not None:
@@ -332,7 +341,17 @@ class FingerModel:
             self_contact=ev_s,
             ball_disp_m=w_ball,
             ball_plate_force_n=plate_force,
+            ball_shift_m=shift,
         )
+
+    def _ball_shift_m(self, w_ball_m: float) -> np.ndarray | None:
+        """The ball's translation from its reference position (m), None when it has none: the free
+        ball's vertical unknown, or a bonded ball's prescribed ``ball_offset_m``."""
+        if self.free_ball is not None:
+            return np.array([0.0, 0.0, w_ball_m])
+        if np.any(self.ball_offset_m):
+            return self.ball_offset_m.copy()
+        return None
 
     def _add_diagonal(self, k_data: np.ndarray, row: int, value: float, upper: bool) -> None:
         """Add ``value`` to the diagonal entry of reduced row ``row`` in CSR data."""

@@ -43,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -412,6 +413,72 @@ class NewtonSolver:
                 previous_pressure_pa=state.pressure_pa,
                 previous_u_free=state.u_free,
                 increment_pa=dp * grow,
+                evaluation=ev,
+            )
+        return state, logs
+
+    def advance_parameter(
+        self,
+        state: SolverState,
+        set_parameter: Callable[[float], None],
+        start: float,
+        target: float,
+        *,
+        initial_step: float,
+        min_step: float,
+    ) -> tuple[SolverState, list[IncrementLog]]:
+        """At the state's pressure, move another load parameter from ``start`` to ``target``
+        (``set_parameter(value)`` puts it into the model: a bonded ball's prescribed translation,
+        for instance), with adaptive steps like :meth:`advance`: each failed step is halved, down
+        to ``min_step``; the predictor is the secant of the last two states along the parameter.
+        Units are the parameter's.
+
+        Raises:
+            NonConvergenceError: when a step below ``min_step`` fails (``pressure_reached_pa``
+                and ``pressure_target_pa`` are then the parameter's values reached and tried).
+        """
+        s = self.settings
+        logs: list[IncrementLog] = []
+        value, step = start, initial_step
+        prev: tuple[float, np.ndarray] | None = None
+        sign = 1.0 if target >= start else -1.0
+        while sign * (target - value) > 0:
+            v_try = value + sign * min(step, sign * (target - value))
+            if sign * (target - v_try) < 0.2 * step:
+                v_try = target
+            guess = state.u_free
+            if prev is not None:
+                f = (v_try - value) / (value - prev[0])
+                guess = state.u_free + f * (state.u_free - prev[1])
+            set_parameter(v_try)
+            try:
+                u, ev, log = self.solve_increment(state, state.pressure_pa, guess)
+            except _IncrementFailed as exc:
+                set_parameter(value)
+                self._factor_fresh = False
+                step = 0.5 * abs(v_try - value)
+                if step < min_step:
+                    raise NonConvergenceError(
+                        f"Newton did not converge: the parameter reached {value:.6g} but the step to {v_try:.6g} "
+                        f"failed ({exc}) and the step cannot be cut below min_step={min_step:.6g}",
+                        pressure_reached_pa=value,
+                        pressure_target_pa=v_try,
+                    ) from exc
+                continue
+            logs.append(log)
+            self._factor_fresh = False  # the factorisation is of another parameter value
+            contact = self.model.committed_contact_state(ev) if state.contact is not None else None
+            prev = (value, state.u_free)
+            grow = s.growth if log.iterations <= s.easy_iterations else 1.0
+            step = abs(v_try - value) * grow
+            value = v_try
+            state = SolverState(
+                pressure_pa=state.pressure_pa,
+                u_free=u,
+                contact=contact,
+                previous_pressure_pa=state.previous_pressure_pa,
+                previous_u_free=state.previous_u_free,
+                increment_pa=state.increment_pa,
                 evaluation=ev,
             )
         return state, logs

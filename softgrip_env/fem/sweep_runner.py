@@ -32,7 +32,22 @@ from softgrip_env.fem.sweep_files import fem_source_state
 from softgrip_env.fem.sweep_result import StepRecord, SweepResult
 from softgrip_env.materials import von_mises_pa
 
-__all__ = ["NonConvergenceError", "run_and_write", "run_pressure_sweep"]
+__all__ = ["NonConvergenceError", "finger_problem", "run_and_write", "run_pressure_sweep"]
+
+
+def finger_problem(config: SweepConfig) -> FingerModel:
+    """The meshed finger problem that ``config`` describes: its mesh, material and contacts."""
+    mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
+    return FingerModel(
+        mesh,
+        config.material,
+        config.contact_law(),
+        selective_volumetric=config.volumetric_integration == "reduced",
+        free_ball=config.free_ball(),
+        plate_law=config.plate_law(),
+        self_contact_law=config.self_contact_law(),
+        gravity_m_s2=config.gravity_m_s2(),
+    )
 
 
 def run_pressure_sweep(
@@ -64,18 +79,8 @@ def run_pressure_sweep(
 
     t_start = time.perf_counter()
     source = fem_source_state()
-    mesh = build_finger_mesh(config.geometry, config.mesh, config.element)
-    law = config.contact_law()
-    model = FingerModel(
-        mesh,
-        config.material,
-        law,
-        selective_volumetric=config.volumetric_integration == "reduced",
-        free_ball=config.free_ball(),
-        plate_law=config.plate_law(),
-        self_contact_law=config.self_contact_law(),
-        gravity_m_s2=config.gravity_m_s2(),
-    )
+    model = finger_problem(config)
+    mesh, law = model.mesh, model.contact_law
     linear = make_linear_solver(config.solver)
     solver = NewtonSolver(model, linear, config.newton)
     setup_s = time.perf_counter() - t_start

@@ -39,7 +39,7 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import SweepCase, SweepSimulator
 from softgrip_env.experiments import measured_actuator
-from softgrip_env.experiments.pull_out import PULL_OUT_FILE, read_pull_out, simulate_pull_out
+from softgrip_env.experiments.pull_out import PULL_OUT_FILE, PULL_SPEED_M_S, read_pull_out, simulate_pull_out
 from softgrip_env.io_utils import atomic_save_png
 from softgrip_env.mjcf.actuation import default_actuation
 from softgrip_env.mjcf.finger_models import registry
@@ -295,8 +295,11 @@ def report_markdown(result: dict[str, Any]) -> str:
         lines += [
             "",
             "The ball pulled up out of the grasp (vertical contact force on the finger at every lift where the FEM "
-            "finger touches the ball, against the contact-force threshold; the peak is the grasp's pull-out force "
-            "per finger):",
+            "finger touches the ball, the grasp itself at lift 0 included, against the contact-force threshold; the "
+            "peak is the grasp's pull-out force per finger). The FEM's finger holds the ball by Coulomb friction at "
+            "its sliding limit; MuJoCo's soft contacts let a sticking contact slip slowly (MuJoCo's documented slow "
+            f"slippage), so its fingers hold by a drag that grows with the pull speed ({PULL_SPEED_M_S * 1e3:g} mm/s "
+            "here), and after the closing the grasp's friction has relaxed:",
             "",
             "| case | finger model | contact force (largest error / tolerance) | peak pull force FEM / model (N) |",
             "| --- | --- | --- | --- |",
@@ -373,15 +376,17 @@ def plot_pull_out(result: dict[str, Any], path: Path) -> Path:
 
     recs = result["pull_out"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
-    for ax, q, title in zip(axes, ("contact_fz_n", "contact_fx_n"), ("up (holds the ball)", "towards the axis"), strict=True):
+    titles = ("force on the finger, up: holds the ball", "force on the finger, towards the axis")
+    for ax, q, title in zip(axes, ("contact_fz_n", "contact_fx_n"), titles, strict=True):
         ax.plot(recs[0]["lift_mm"], recs[0][q]["fem"], "ko", label="FEM")
         for r in recs:
             ax.plot(r["lift_mm"], r[q]["model"], "-", label=r["finger_model"])
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("ball lift (mm)")
-        ax.set_ylabel(f"contact force on the finger, {title} (N)")
+        ax.set_ylabel("contact force (N)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(recs[0]["case"] + " (markers: FEM, lines: MuJoCo)")
+    fig.suptitle(recs[0]["case"] + " (markers: FEM, lines: MuJoCo)", fontsize=10)
     fig.tight_layout()
     atomic_save_png(fig, path, dpi=100)
     plt.close(fig)

@@ -38,7 +38,11 @@ def test_a_prescribed_ball_translation_is_the_ball_moved_when_there_is_no_fricti
     # a ball placed so that it overlaps the straight finger's inner face by 0.2 mm near the tip
     centre = np.array([0.025 - 0.0002, 0.0, -0.05])
     law = SphereContactLaw(
-        center_m=centre, radius_m=0.025, normal_penalty_pa_m=3.5e10, tangential_penalty_pa_m=3.5e10, friction_coefficient=0.0
+        center_m=centre,
+        radius_m=0.025,
+        normal_penalty_pa_m=3.5e10,
+        tangential_penalty_pa_m=3.5e10,
+        friction_coefficient=0.0,
     )
     lift = np.array([0.0, 0.0, 0.4e-3])
     moved = FingerModel(mesh, KE_575_U, replace(law, center_m=centre + lift))

@@ -632,9 +632,7 @@ def fit_actuation(
     )
     sim: Any = sweeps_sim if self_weight is None else _WithSelfWeight(sweeps_sim, cfg)
     sw = self_weight
-    r0 = residual_vector(
-        sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg, self_weight=sw
-    )
+    r0 = residual_vector(sweeps, _check_stable(sim, sweeps, initial, "at the initial parameters"), cfg, self_weight=sw)
     current = initial
     trace: list[dict[str, Any]] = []
     clipped: list[dict[str, Any]] = []
@@ -712,10 +710,7 @@ def _least_squares(
         params = [_from_x(X[:, k], fields_, start, length_m) for k in range(X.shape[1])]
         runs = sim.run(params)
         return np.stack(
-            [
-                residual_vector(sweeps, r, cfg, precontact_only=precontact_only, self_weight=self_weight)
-                for r in runs
-            ],
+            [residual_vector(sweeps, r, cfg, precontact_only=precontact_only, self_weight=self_weight) for r in runs],
             axis=1,
         )
 

@@ -306,7 +306,9 @@ def report_markdown(result: dict[str, Any]) -> str:
         ]
         for r in result["pull_out"]:
             f, peak = r["contact_force"], r["peak_pull_force_n"]
-            ratio = "no rows" if f["largest_error_over_tolerance"] is None else f"{f['largest_error_over_tolerance']:.2f}"
+            ratio = (
+                "no rows" if f["largest_error_over_tolerance"] is None else f"{f['largest_error_over_tolerance']:.2f}"
+            )
             lines.append(
                 f"| {r['case']} | {r['finger_model']} (`{r['fitted_file']}`) | {mark(f['pass'])}: {ratio} | "
                 f"{peak['fem']:.3f} / {peak['model']:.3f} |"
@@ -353,7 +355,17 @@ def pull_out_csv(result: dict[str, Any]) -> str:
     """One row per finger model and lift of the pull-out (edge units)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["case", "finger_model", "lift_mm", "contact_fz_fem_n", "contact_fz_model_n", "contact_fx_fem_n", "contact_fx_model_n"])
+    w.writerow(
+        [
+            "case",
+            "finger_model",
+            "lift_mm",
+            "contact_fz_fem_n",
+            "contact_fz_model_n",
+            "contact_fx_fem_n",
+            "contact_fx_model_n",
+        ]
+    )
     for r in result.get("pull_out", []):
         for k, lift in enumerate(r["lift_mm"]):
             w.writerow(

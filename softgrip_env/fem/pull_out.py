@@ -132,7 +132,9 @@ def solve_pull_out(config: PullOutConfig, *, progress: bool = False) -> list[Pul
             ball_radius_m=ball_radius_m,
             evaluation=ev,
         )
-        return PullOutRow(lift_m, out.contact_force_n.copy(), out.tip_displacement_m.copy(), out.in_contact, iterations, wall_s)
+        return PullOutRow(
+            lift_m, out.contact_force_n.copy(), out.tip_displacement_m.copy(), out.in_contact, iterations, wall_s
+        )
 
     def set_lift(value_m: float) -> None:
         model.ball_offset_m = np.array([0.0, 0.0, value_m])

@@ -3,8 +3,9 @@
 A fitted file is current when the sweeps it names still have the SHA-256 it recorded, they are
 current themselves (stage ``sweeps``), so is the FEM self-weight record for a model that fits its
 droop (:attr:`~softgrip_env.mjcf.finger_models.base.FingerModel.fits_self_weight`), its fit
-settings (fitted fields, hold time, force and droop weights, iteration limit) are today's, and its fingers' friction is the one the FEM used for those sweeps (the
-package's one finger-ball friction, which a fit takes from the sweeps). A fitted file never
+settings (fitted fields, hold time, force and droop weights, iteration limit) are today's, and
+its fingers' friction is the one the FEM used for those sweeps (the package's one finger-ball
+friction, which a fit takes from the sweeps). A fitted file never
 changes once written (task versions are defined by theirs,
 :data:`softgrip_env.envs.base.TASK_FITTED_FILES`): when the inputs moved, the new fit goes to the
 next version (``chain_v4.json`` after ``chain_v3.json``), and making it the default stays a

@@ -1,9 +1,10 @@
 """The ``chain`` finger model (the default): rigid links on hinge joints.
 
 ``n_links`` rigid links on hinge joints whose axes lie on the strain-limiting side, at
-``neutral_axis_depth_m`` below the inner face. Hinge stiffness ``EI / link_length`` makes the chain
-a discretised Euler-Bernoulli beam; the damping is set from the first bending mode. Where the
-hinges sit is the parameters' ``hinge_layout`` (:data:`HINGE_LAYOUTS`):
+``neutral_axis_depth_m`` below the inner face. Each hinge's stiffness, ``EI`` over the length of
+finger it stands for, makes the chain a discretised Euler-Bernoulli beam; the damping is set from
+the first bending mode. Where the hinges sit is the parameters' ``hinge_layout``
+(:data:`HINGE_LAYOUTS`):
 
 * ``"chamber_midpoint"`` (the default): the bending is spread over the chambered span, from the
   end of the solid proximal cap to the start of the solid distal cap (2 to 56 mm of the default
@@ -20,10 +21,12 @@ hinges sit is the parameters' ``hinge_layout`` (:data:`HINGE_LAYOUTS`):
   beam's, but the lever arms to the tip are half a link too long: a uniform moment deflects the tip
   by ``sum_k k = 21`` link lengths squared against the beam's ``18``, the weight by
   ``sum_k k^2 = 91`` against ``72`` (26 % more droop than a beam of the same EI), and the solid
-  distal cap bends like the ribs. The chain fits  before ``chain_v5.json`` (and the v0 tasks, which keep them) use it. A fixed tendon
-sums the hinge angles (its length is the total bend angle), and one ``general`` actuator on it
-(``input="pressure"``, ``dyntype="filter"``, ``gaintype="affine"``) applies the same moment
-``(g0 + g1 * theta) * p`` at every hinge, as a chamber pressure does along the finger. Each link
+  distal cap bends like the ribs. The chain fits before ``chain_v5.json`` (and the v0 tasks, which
+  keep them) use it.
+
+A fixed tendon sums the hinge angles (its length is the total bend angle), and one ``general``
+actuator on it (``input="pressure"``, ``dyntype="filter"``, ``gaintype="affine"``) applies the
+same moment ``(g0 + g1 * theta) * p`` at every hinge, as a chamber pressure does along the finger. Each link
 carries its slice of the ribbed mesh as its visual and collides as a box over the finger's
 cross-section; the last box ends where the arched end meets the inner face, so the arc's bulge
 carries no contact.
@@ -120,7 +123,16 @@ def _first_mode_damping(stiffness_n_m_rad: float, n_links: int, mass_kg: float, 
     return 2.0 * ratio * n_links * math.sqrt(k_eff * inertia_eff)
 
 
-def _inertial(body: mujoco.MjsBody, mass_kg: float, com_m: np.ndarray, inertia: np.ndarray, origin_m: np.ndarray) -> None:
+def _layout(params: ActuationParams) -> str:
+    """The chain's hinge layout (``ActuationParams`` resolves None to the default for the chain)."""
+    if params.hinge_layout is None:
+        raise ValueError(f"hinge_layout=None is invalid for a chain finger: valid values are {list(HINGE_LAYOUTS)}")
+    return params.hinge_layout
+
+
+def _inertial(
+    body: mujoco.MjsBody, mass_kg: float, com_m: np.ndarray, inertia: np.ndarray, origin_m: np.ndarray
+) -> None:
     """Give ``body`` (frame at ``origin_m`` of the finger frame) a slice's mass properties."""
     body.explicitinertial = True
     body.mass = mass_kg
@@ -178,7 +190,7 @@ def add_chain_finger(
     ``"chamber_midpoint"`` the finger up to the first hinge is a body fixed to ``finger_body``.
     """
     g = gripper.finger
-    layout = params.hinge_layout
+    layout = _layout(params)
     check_n_links(n_links, g)
     ell = hinge_spacing_m(g, n_links, layout)
     a = params.neutral_axis_depth_m
@@ -278,7 +290,7 @@ class ChainFinger(FingerModel):
         return n
 
     def slice_bounds_m(self, finger: FingerGeometry, n_segments: int, params: ActuationParams) -> tuple[float, ...]:
-        return chain_slice_bounds_m(finger, n_segments, params.hinge_layout)
+        return chain_slice_bounds_m(finger, n_segments, _layout(params))
 
     def add_finger(
         self,

@@ -83,3 +83,21 @@ def test_the_shipped_chain_fit_records_the_droop_it_matched():
     assert np.linalg.norm(model) == pytest.approx(np.linalg.norm(fem), rel=0.20)
     assert doc["fit"]["droop_weight"] == FitConfig().droop_weight
     assert default_actuation("chain").source == f"fitted: {registry.get('chain').default_fitted_file}"
+
+
+def test_calibrate_refuses_a_malformed_self_weight_record_before_fitting(tmp_path):
+    """``softgrip calibrate --self-weight`` reads the record before any simulation: a record of the
+    wrong format is refused naming the flag, and no fitted file is written."""
+    import argparse
+
+    from softgrip_env.calibration import command
+
+    bad = tmp_path / "self_weight.json"
+    bad.write_text(json.dumps({"format": "not a record", "tip_disp_m": [0.001, 0.0, -0.0002]}))
+    out = tmp_path / "fit.json"
+    args = argparse.Namespace(
+        sweep=[paths.sweeps_dir() / "free.csv"], finger_model="chain", out=out, fields="", initial=None, self_weight=bad
+    )
+    with pytest.raises(ValueError, match="--self-weight: .*format='not a record'.*no fitted file was written"):
+        command.run_from_args(args)
+    assert not out.exists()

@@ -19,6 +19,7 @@ from softgrip_env.io_utils import atomic_write_json
 from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.provenance import machine, provenance
+from softgrip_env.sweep_format import SELF_WEIGHT_FILE
 
 SWEEPS = ("free.csv", "ball_rs30.csv", "ball_rs35.csv", "ball_rs40.csv")
 
@@ -34,7 +35,7 @@ def main() -> int:
         "load_average_1_5_15_before": list(os.getloadavg()),
         "models": {},
     }
-    self_weight = read_self_weight(paths.sweeps_dir() / "self_weight.json")
+    self_weight = read_self_weight(paths.sweeps_dir() / SELF_WEIGHT_FILE)
     for fm in registry.names():
         sw = self_weight if registry.get(fm).fits_self_weight else None
         cfg = FitConfig(finger_model=fm)

@@ -22,7 +22,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "2")
 
 def main(argv: list[str] | None = None) -> int:
     from softgrip_env import paths
-    from softgrip_env.fem.pull_out import PULL_OUT_FILE, shipped_pull_out_config, write_pull_out_file
+    from softgrip_env.fem.pull_out import shipped_pull_out_config, write_pull_out_file
+    from softgrip_env.sweep_format import PULL_OUT_FILE
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--mesh", default="default", choices=("coarse", "default", "fine"))

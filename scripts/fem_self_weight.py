@@ -56,8 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.ship:
         from softgrip_env import paths
         from softgrip_env.fem.self_weight import write_self_weight_file
+        from softgrip_env.sweep_format import SELF_WEIGHT_FILE
 
-        target = paths.sweeps_dir() / "self_weight.json"
+        target = paths.sweeps_dir() / SELF_WEIGHT_FILE
         doc = write_self_weight_file(target, geometry=FingerGeometry(), material=KE_575_U, mesh_level="default")
         print(f"wrote {target.name}: tip {[round(1e3 * v, 4) for v in doc['tip_disp_m']]} mm", flush=True)
     rows = []

@@ -32,3 +32,13 @@ SELF_WEIGHT_FORMAT = "softgrip_env FEM self-weight v1"
 """The ``"format"`` of a self-weight record: the FEM finger hanging under its own weight at zero
 pressure (written by ``softgrip_env.fem.self_weight.write_self_weight_file``, read by
 ``softgrip_env.calibration.data.read_self_weight``)."""
+
+SELF_WEIGHT_FILE = "self_weight.json"
+"""The shipped self-weight record, in ``calibration/fem_sweeps/`` (the droop the chain fit matches)."""
+
+PULL_OUT_FORMAT = "softgrip_env FEM pull-out v1"
+"""The ``"format"`` of a pull-out record's sidecar: the ball pulled up out of a grasp (written by
+``softgrip_env.fem.pull_out.write_pull_out_file``, read by ``softgrip_env.experiments.pull_out``)."""
+
+PULL_OUT_FILE = "paper_pull_out_rs30_40kpa.csv"
+"""The shipped pull-out record, in ``calibration/fem_sweeps/validation/``."""

@@ -17,6 +17,7 @@ from softgrip_env.pipeline.command import all_stages, source_root
 from softgrip_env.pipeline.fits import FitsStage, compare_fitted, fit_targets, next_version_name, refit
 from softgrip_env.pipeline.runner import BLOCKED, CURRENT, MISSING, NEEDS_CHANGE, STALE, Tree, run
 from softgrip_env.pipeline.task_constants import TaskConstantsStage, one_significant_figure
+from softgrip_env.sweep_format import SELF_WEIGHT_FILE
 
 ROOT = source_root()
 
@@ -119,7 +120,7 @@ def test_a_changed_self_weight_record_makes_only_the_chain_fit_stale(tmp_path):
     """The chain fit matches the FEM self-weight droop (its model's fits_self_weight); the rod and
     flex fits do not read the record, so a change to it leaves them current."""
     tree = _copy_tree(tmp_path)
-    path = tree.sweeps / "self_weight.json"
+    path = tree.sweeps / SELF_WEIGHT_FILE
     path.write_text(path.read_text().replace('"description"', '"description" ', 1))
     status = {i.name: i for i in FitsStage().check(tree)}
     chain = status["calibration/fitted/chain_v5.json"]

@@ -18,13 +18,6 @@ from softgrip_env.mjcf.actuation import default_actuation
 SHIPPED = pull_out_path()
 
 
-def test_the_fem_and_the_experiments_name_the_same_record():
-    from softgrip_env.fem import pull_out as fem_pull
-
-    assert fem_pull.PULL_OUT_FILE == mj_pull.PULL_OUT_FILE
-    assert fem_pull.PULL_OUT_FORMAT == mj_pull.PULL_OUT_FORMAT
-
-
 def test_a_prescribed_ball_translation_is_the_ball_moved_when_there_is_no_friction():
     """Frictionless, a bonded ball translated by ``ball_offset_m`` loads the finger exactly as the same
     ball placed there: residual equal to 1e-12 relative (the same arithmetic up to one addition)."""

@@ -13,8 +13,9 @@ from softgrip_env.calibration.fit import FitConfig, SimulatedSweep, _residual_sc
 from softgrip_env.geometry.finger import FingerGeometry
 from softgrip_env.mjcf.actuation import default_actuation
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.sweep_format import SELF_WEIGHT_FILE
 
-SHIPPED = paths.sweeps_dir() / "self_weight.json"
+SHIPPED = paths.sweeps_dir() / SELF_WEIGHT_FILE
 
 
 def test_the_shipped_self_weight_record_is_what_the_fem_gives_now():

@@ -517,11 +517,8 @@ def residual_vector(
     """
     tip_scale, force_scale = _residual_scales(sweeps, cfg)
     parts = []
-    if self_weight is not None:
-        droop = simulated[len(sweeps)].tip_disp_m[-1]
-        parts.append(cfg.droop_weight * (droop - self_weight.tip_disp_m)[[0, 2]] / tip_scale)
-        simulated = simulated[: len(sweeps)]
-    for s, sim in zip(sweeps, simulated, strict=True):
+    sims = simulated if self_weight is None else simulated[: len(sweeps)]
+    for s, sim in zip(sweeps, sims, strict=True):
         fem_force = s.contact_force_n if s.case == "ball" else None
         has_force = fem_force is not None
         free_rows = fem_force <= 0 if fem_force is not None else np.ones(len(s.pressure_pa), dtype=bool)
@@ -536,7 +533,8 @@ def residual_vector(
             short = np.maximum(0.0, cfg.min_clearance_m - sim.clearance_m) * free_rows
             parts.append(cfg.clearance_weight * short / tip_scale)
     if self_weight is not None:
-        parts.append(parts.pop(0))  # the droop rows last
+        droop = simulated[len(sweeps)].tip_disp_m[-1]
+        parts.append(cfg.droop_weight * (droop - self_weight.tip_disp_m)[[0, 2]] / tip_scale)
     return np.concatenate(parts)
 
 

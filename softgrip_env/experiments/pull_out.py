@@ -36,14 +36,7 @@ from softgrip_env.mjcf.actuation import ActuationParams
 from softgrip_env.mjcf.builder import build_model
 from softgrip_env.mjcf.control import SimulationUnstable, set_chamber_pressures
 from softgrip_env.mjcf.queries import GripperQueries
-
-PULL_OUT_FILE = "paper_pull_out_rs30_40kpa.csv"
-"""The FEM's shipped pull-out record, in ``calibration/fem_sweeps/validation/`` (the FEM's own name,
-``softgrip_env.fem.pull_out.PULL_OUT_FILE``; a test keeps the two equal)."""
-
-PULL_OUT_FORMAT = "softgrip_env FEM pull-out v1"
-"""The ``"format"`` of the FEM pull-out record's sidecar (the FEM's own constant; repeated here so
-that the experiments do not import the FEM)."""
+from softgrip_env.sweep_format import PULL_OUT_FORMAT
 
 HOLD_S = 0.15
 """Hold of each pressure of the ramp (s), as the fits hold theirs."""

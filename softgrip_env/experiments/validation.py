@@ -39,10 +39,11 @@ from softgrip_env import paths, units
 from softgrip_env.calibration.data import read_sweep
 from softgrip_env.calibration.fit import SweepCase, SweepSimulator
 from softgrip_env.experiments import measured_actuator
-from softgrip_env.experiments.pull_out import PULL_OUT_FILE, PULL_SPEED_M_S, read_pull_out, simulate_pull_out
+from softgrip_env.experiments.pull_out import PULL_SPEED_M_S, read_pull_out, simulate_pull_out
 from softgrip_env.io_utils import atomic_save_png
 from softgrip_env.mjcf.actuation import default_actuation
 from softgrip_env.mjcf.finger_models import registry
+from softgrip_env.sweep_format import PULL_OUT_FILE
 
 TIP_TOL_FRACTION = 0.03
 """Tip tolerance as a fraction of the sweep's 60 kPa tip displacement magnitude."""

@@ -30,9 +30,7 @@ from softgrip_env.fem.outputs import step_outputs
 from softgrip_env.fem.solver import NewtonSolver
 from softgrip_env.fem.sweep_config import SweepConfig
 from softgrip_env.fem.sweep_runner import finger_problem
-
-PULL_OUT_FORMAT = "softgrip_env FEM pull-out v1"
-"""The ``"format"`` of a pull-out record (:func:`write_pull_out_file`)."""
+from softgrip_env.sweep_format import PULL_OUT_FORMAT
 
 MAX_LIFT_M = 0.01
 """Largest ball lift a pull-out solves (m): 10 mm is far past where a 50 mm ball leaves a grasp of
@@ -237,9 +235,6 @@ def write_pull_out_file(config: PullOutConfig, csv_path: str | Path, *, progress
     atomic_write_text(csv_path, pull_out_csv(config, rows))
     return csv_path
 
-
-PULL_OUT_FILE = "paper_pull_out_rs30_40kpa.csv"
-"""The shipped pull-out record, in ``calibration/fem_sweeps/validation/``."""
 
 SHIPPED_GRASP_KPA = tuple(float(p) for p in range(5, 41, 5))
 """The shipped record's pressure ramp (kPa): the static-ball sweep's 5 kPa steps up to the 40 kPa grasp."""

@@ -110,6 +110,37 @@ def collision_geom_attrs(params: ActuationParams) -> dict:
     )
 
 
+def add_section_box(
+    body: mujoco.MjsBody, finger: FingerGeometry, params: ActuationParams, *, name: str, length_m: float, x_m: float
+) -> None:
+    """A collision box over the finger's cross-section on ``body``, ``length_m`` long from the body's
+    frame towards the tip, its inner face at ``x_m - H/2`` of the body frame (the finger's inner face
+    when ``x_m`` is the frame's depth below it). Boxes keep finger-object collisions analytic."""
+    body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[finger.height_m / 2, finger.width_m / 2, length_m / 2],
+        pos=[x_m - finger.height_m / 2, 0, -length_m / 2],
+        **collision_geom_attrs(params),
+    )
+
+
+def add_slice_visual(body: mujoco.MjsBody, *, name: str, mesh_name: str, origin_m: np.ndarray) -> None:
+    """The visual geom of a ribbed slice mesh (finger-frame vertices) on ``body``, whose frame sits at
+    ``origin_m`` of the finger frame: no collisions, no mass."""
+    body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname=mesh_name,
+        pos=-origin_m,
+        contype=0,
+        conaffinity=0,
+        group=1,
+        density=0,
+        material="silicone",
+    )
+
+
 def add_tip_cap_and_drive(
     spec: mujoco.MjSpec,
     cap_body: mujoco.MjsBody,
@@ -132,24 +163,8 @@ def add_tip_cap_and_drive(
     ``-origin_m``. Then finger ``i``'s bend tendon on its hinge 0 (the cap's bend: its length is the tip
     angle) and its pressure actuator on that tendon.
     """
-    cap_body.add_geom(
-        name=box_name,
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[finger.height_m / 2, finger.width_m / 2, box_length_m / 2],
-        pos=[box_x_m - finger.height_m / 2, 0, -box_length_m / 2],
-        **collision_geom_attrs(params),
-    )
-    cap_body.add_geom(
-        name=visual_name,
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=mesh_name,
-        pos=-origin_m,
-        contype=0,
-        conaffinity=0,
-        group=1,
-        density=0,
-        material="silicone",
-    )
+    add_section_box(cap_body, finger, params, name=box_name, length_m=box_length_m, x_m=box_x_m)
+    add_slice_visual(cap_body, name=visual_name, mesh_name=mesh_name, origin_m=origin_m)
     tendon = spec.add_tendon(name=names.bend_tendon(i))
     tendon.wrap_joint(names.hinge(i, 0), 1.0)
     add_pressure_actuator(spec, i, params)

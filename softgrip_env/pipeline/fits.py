@@ -34,6 +34,7 @@ from softgrip_env.mjcf.finger_models import registry
 from softgrip_env.pipeline.runner import BLOCKED, CURRENT, MISSING, NEEDS_CHANGE, STALE, Item, Tree
 from softgrip_env.pipeline.sweeps import SweepsStage, sweep_path
 from softgrip_env.provenance import RECORD_KEYS
+from softgrip_env.sweep_format import SELF_WEIGHT_FILE
 
 VOLATILE_KEYS = RECORD_KEYS
 """Top-level provenance keys of a fitted file that say where and when it was made, not what it holds."""
@@ -63,11 +64,6 @@ class FitTarget:
 
     def self_weight_path(self, tree: Tree) -> Path | None:
         return tree.sweeps / SELF_WEIGHT_FILE if self.self_weight else None
-
-
-SELF_WEIGHT_FILE = "self_weight.json"
-"""The FEM finger's droop under its own weight, in ``calibration/fem_sweeps/`` (written by
-``python scripts/fem_self_weight.py --ship``)."""
 
 
 PAPER_FIT_SWEEPS = (

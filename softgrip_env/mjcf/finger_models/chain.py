@@ -50,7 +50,8 @@ from softgrip_env.mjcf import names
 from softgrip_env.mjcf.finger_models.base import FingerModel, RestPosition, Segment
 from softgrip_env.mjcf.fingers import (
     add_pressure_actuator,
-    collision_geom_attrs,
+    add_section_box,
+    add_slice_visual,
     max_n_links,
     segment_slices,
     uniform_slice_bounds_m,
@@ -140,41 +141,6 @@ def _inertial(
     body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
 
 
-def _add_slice_geoms(
-    body: mujoco.MjsBody,
-    g: FingerGeometry,
-    params: ActuationParams,
-    origin_m: np.ndarray,
-    box_length_m: float,
-    *,
-    mesh: str,
-    visual: str,
-    collision: str,
-) -> None:
-    """A slice's visual mesh and its collision box over the finger's cross-section, ``box_length_m``
-    long from the body's frame towards the tip (x from the inner face (0) to the rib tops (-H)).
-    Boxes keep finger-object collisions analytic."""
-    body.add_geom(
-        name=visual,
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname=mesh,
-        pos=-origin_m,
-        contype=0,
-        conaffinity=0,
-        group=1,
-        density=0,
-        material="silicone",
-    )
-    a = params.neutral_axis_depth_m
-    body.add_geom(
-        name=collision,
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[g.height_m / 2, g.width_m / 2, box_length_m / 2],
-        pos=[a - g.height_m / 2, 0, -box_length_m / 2],
-        **collision_geom_attrs(params),
-    )
-
-
 def add_chain_finger(
     spec: mujoco.MjSpec,
     finger_body: mujoco.MjsBody,
@@ -206,10 +172,8 @@ def add_chain_finger(
         root = finger_body.add_body(name=names.chain_root_body(i), pos=origin)
         _verts, _faces, m_r, com, inertia = slices[0]
         _inertial(root, m_r, com, inertia, origin)
-        _add_slice_geoms(
-            root, g, params, origin, bounds[1], mesh=names.link_mesh(0), visual=names.chain_root_visual(i),
-            collision=names.chain_root_geom(i),
-        )  # fmt: skip
+        add_slice_visual(root, name=names.chain_root_visual(i), mesh_name=names.link_mesh(0), origin_m=origin)
+        add_section_box(root, g, params, name=names.chain_root_geom(i), length_m=bounds[1], x_m=a)
     parent = finger_body
     tendon = spec.add_tendon(name=names.bend_tendon(i))
     for j in range(n_links):
@@ -234,10 +198,8 @@ def add_chain_finger(
         # what touches the object, is exact; the arc's bulge at mid-height (2.7 mm for the default
         # finger) carries no contact.
         s_end = s1 - s0 if j < n_links - 1 else float(g.tip_end_s_m(0.0)) - s0
-        _add_slice_geoms(
-            body, g, params, origin, s_end, mesh=names.link_mesh(piece), visual=names.link_visual(i, j),
-            collision=names.link_geom(i, j),
-        )  # fmt: skip
+        add_slice_visual(body, name=names.link_visual(i, j), mesh_name=names.link_mesh(piece), origin_m=origin)
+        add_section_box(body, g, params, name=names.link_geom(i, j), length_m=s_end, x_m=a)
         if j == n_links - 1:
             body.add_site(
                 name=names.tip_site(i),
